@@ -1,0 +1,37 @@
+cmake_minimum_required(VERSION 3.25)
+project(imucap VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+
+option(IMUCAP_WERROR "Treat compiler warnings as errors" OFF)
+option(IMUCAP_BUILD_TESTS "Build the unit and integration tests" ON)
+option(IMUCAP_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+option(IMUCAP_BUILD_FUZZERS "Build the libFuzzer targets (needs clang)" OFF)
+set(IMUCAP_SANITIZE "" CACHE STRING "Sanitizers to build with: '', 'address,undefined' or 'thread'")
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(ImucapOptions)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Threads REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+
+if(IMUCAP_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+endif()
+if(IMUCAP_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+endif()
+
+# In dependency order (DESIGN.md). A folder joins the build once it has a CMakeLists.txt.
+foreach(dir libs/core libs/protocol libs/body libs/fusion libs/link libs/sim libs/interact libs/runtime api/c apps/imucap)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
+    add_subdirectory(${dir})
+  endif()
+endforeach()

@@ -1,0 +1,74 @@
+# Compiler flags shared by every imucap target, applied through imucap_target_defaults().
+
+add_library(imucap_build_flags INTERFACE)
+add_library(imucap::build_flags ALIAS imucap_build_flags)
+
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(imucap_build_flags INTERFACE
+    -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wsign-conversion
+    -Wnon-virtual-dtor -Wold-style-cast -Wcast-align -Wunused -Woverloaded-virtual
+    -Wnull-dereference -Wdouble-promotion -Wformat=2 -Wimplicit-fallthrough)
+  if(IMUCAP_WERROR)
+    target_compile_options(imucap_build_flags INTERFACE -Werror)
+  endif()
+endif()
+
+if(IMUCAP_SANITIZE)
+  message(STATUS "imucap: sanitizers ${IMUCAP_SANITIZE}")
+  add_compile_options(-fsanitize=${IMUCAP_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=${IMUCAP_SANITIZE})
+endif()
+
+find_program(IMUCAP_CCACHE ccache)
+if(IMUCAP_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${IMUCAP_CCACHE})
+endif()
+
+# imucap_add_library(NAME ALIAS SOURCES... DEPS...)
+#   Builds libs/<x> as imucap::<x> with public include/ and our warning flags.
+function(imucap_add_library name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;PUBLIC_DEPS;PRIVATE_DEPS" ${ARGN})
+  add_library(imucap_${name} STATIC ${ARG_SOURCES})
+  add_library(imucap::${name} ALIAS imucap_${name})
+  target_include_directories(imucap_${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  target_link_libraries(imucap_${name} PUBLIC ${ARG_PUBLIC_DEPS} PRIVATE imucap::build_flags ${ARG_PRIVATE_DEPS})
+endfunction()
+
+# imucap_add_test(NAME SOURCES... DEPS...)
+#   A GoogleTest executable registered with CTest (one CTest entry per TEST()).
+function(imucap_add_test name)
+  if(NOT IMUCAP_BUILD_TESTS)
+    return()
+  endif()
+  cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;DEPS;LABELS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gtest_main GTest::gmock imucap::build_flags)
+  if(NOT ARG_TIMEOUT)
+    set(ARG_TIMEOUT 120)
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
+    PROPERTIES TIMEOUT ${ARG_TIMEOUT} LABELS "${ARG_LABELS}")
+endfunction()
+
+# imucap_add_benchmark(NAME SOURCES... DEPS...)
+function(imucap_add_benchmark name)
+  if(NOT IMUCAP_BUILD_BENCHMARKS)
+    return()
+  endif()
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_DEPS} benchmark::benchmark benchmark::benchmark_main imucap::build_flags)
+endfunction()
+
+# imucap_add_fuzzer(NAME SOURCES... DEPS...)
+#   A libFuzzer target; only built in the 'fuzz' preset (clang).
+function(imucap_add_fuzzer name)
+  if(NOT IMUCAP_BUILD_FUZZERS)
+    return()
+  endif()
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_compile_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_libraries(${name} PRIVATE ${ARG_DEPS})
+endfunction()
