@@ -1,0 +1,190 @@
+#include "imucap/body/alignment.hpp"
+
+#include <Eigen/Eigenvalues>
+
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+namespace imucap::body {
+namespace {
+
+std::string nodeLabel(NodeId node, const SensorMap* map) {
+  std::string s(nodeName(node));
+  if (map != nullptr) {
+    if (const auto c = map->channelOfNode(node)) s += " (channel " + std::to_string(*c) + ")";
+  }
+  return s;
+}
+
+std::string deg(double rad) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.1f deg", radToDeg(rad));
+  return buf;
+}
+
+/// World-frame difference D = q_implied * q_expected^-1 split into a turn about world z (heading, signed) and the
+/// remaining tilt (swing) angle.
+struct SwingTwist {
+  double heading_rad;
+  double tilt_rad;
+};
+SwingTwist splitAboutVertical(const Quat& d) {
+  const double heading = wrapAngle(2.0 * std::atan2(d.z(), d.w()));
+  const Quat twist = Quat::fromAxisAngle(Vec3::UnitZ(), heading);
+  return {heading, (d * twist.inverse()).angle()};
+}
+
+}  // namespace
+
+Result<Quat> meanOrientation(std::span<const Quat> orientations) {
+  if (orientations.empty()) {
+    return makeError(ErrorCode::InvalidArgument, "mean orientation: no samples");
+  }
+  Eigen::Matrix4d m = Eigen::Matrix4d::Zero();
+  for (const Quat& q : orientations) {
+    const Eigen::Vector4d v(q.w(), q.x(), q.y(), q.z());
+    m += v * v.transpose();
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> solver(m);
+  const Eigen::Vector4d v = solver.eigenvectors().col(3);  // eigenvalues ascend
+  return Quat(v(0), v(1), v(2), v(3));
+}
+
+NodeMask StillPose::present() const {
+  NodeMask m;
+  for (std::size_t i = 0; i < kNodeCount; ++i) m.set(i, nodes[i].has_value());
+  return m;
+}
+
+void StillPoseRecorder::add(NodeId node, const Quat& q_world_sensor, const Vec3& gyro_rad_s) {
+  const std::size_t i = index(node);
+  q_[i].push_back(q_world_sensor);
+  peak_gyro_rad_s_[i] = std::max(peak_gyro_rad_s_[i], gyro_rad_s.norm());
+}
+
+void StillPoseRecorder::clear() {
+  for (auto& v : q_) v.clear();
+  peak_gyro_rad_s_.fill(0.0);
+}
+
+Result<StillPose> StillPoseRecorder::finish(const StillnessParams& params, const SensorMap* map) const {
+  StillPose pose;
+  std::string moved;
+  std::size_t moved_count = 0;
+  for (std::size_t i = 0; i < kNodeCount; ++i) {
+    if (q_[i].empty()) continue;
+    const NodeId node = nodeAt(i);
+    if (q_[i].size() < params.min_samples) {
+      return makeError(ErrorCode::InvalidArgument,
+                       "still pose: " + nodeLabel(node, map) + " has " + std::to_string(q_[i].size()) +
+                           " samples, at least " + std::to_string(params.min_samples) +
+                           " are needed; hold the pose longer");
+    }
+    auto mean = meanOrientation(q_[i]);
+    if (!mean) return std::move(mean).error();
+    NodeStill s;
+    s.q_world_sensor = *mean;
+    s.samples = q_[i].size();
+    s.peak_gyro_rad_s = peak_gyro_rad_s_[i];
+    for (const Quat& q : q_[i]) s.spread_rad = std::max(s.spread_rad, mean->angleTo(q));
+    if (s.spread_rad > params.max_spread_rad || s.peak_gyro_rad_s > params.max_gyro_rad_s) {
+      if (moved_count < 5) {
+        moved += (moved.empty() ? "" : "; ") + nodeLabel(node, map) + " turned " + deg(s.spread_rad) +
+                 " (limit " + deg(params.max_spread_rad) + "), peak rate " + deg(s.peak_gyro_rad_s) + "/s (limit " +
+                 deg(params.max_gyro_rad_s) + "/s)";
+      }
+      ++moved_count;
+    }
+    pose.nodes[i] = s;
+  }
+  if (moved_count > 0) {
+    return makeError(ErrorCode::InvalidArgument,
+                     "the pose was not held still: " + std::to_string(moved_count) + " sensor(s) moved: " + moved +
+                         (moved_count > 5 ? "; ..." : "") + ". Hold the pose without moving and try again");
+  }
+  if (pose.present().none()) {
+    return makeError(ErrorCode::InvalidArgument, "still pose: no samples from any node");
+  }
+  return pose;
+}
+
+NodeMask Alignment::aligned() const {
+  NodeMask m;
+  for (std::size_t i = 0; i < kNodeCount; ++i) m.set(i, q_segment_sensor[i].has_value());
+  return m;
+}
+
+std::optional<Quat> Alignment::segmentOrientation(NodeId node, const Quat& q_world_sensor) const {
+  const auto& m = q_segment_sensor[index(node)];
+  if (!m) return std::nullopt;
+  return q_world_sensor * m->inverse();
+}
+
+Result<Alignment> align(const StillPose& still, const AlignmentParams& params, const SensorMap* map) {
+  const NodeMask present = still.present();
+  if (present.none()) return makeError(ErrorCode::InvalidArgument, "alignment: no node has still-pose data");
+
+  // Implied segment orientation of every node through its nominal mounting, and its difference from the rest pose
+  // at heading 0.
+  std::array<Quat, kNodeCount> implied{};
+  std::array<SwingTwist, kNodeCount> at_zero{};
+  for (std::size_t i = 0; i < kNodeCount; ++i) {
+    if (!present.test(i)) continue;
+    const NodeId node = nodeAt(i);
+    implied[i] = still.nodes[i]->q_world_sensor * params.q_segment_sensor_nominal[i].inverse();
+    at_zero[i] = splitAboutVertical(implied[i] * Skeleton::restOrientation(params.pose, node).inverse());
+  }
+
+  double heading = params.forward_heading_rad;
+  if (params.heading_source == HeadingSource::PelvisAndChest) {
+    NodeMask sources;
+    for (const NodeId n : {NodeId::Pelvis, NodeId::Chest}) {
+      if (present.test(index(n))) sources.set(index(n));
+    }
+    if (sources.none()) sources = present;  // gloves only, or legs only: every sensor votes
+    double sx = 0.0;
+    double sy = 0.0;
+    for (std::size_t i = 0; i < kNodeCount; ++i) {
+      if (!sources.test(i)) continue;
+      sx += std::cos(at_zero[i].heading_rad);
+      sy += std::sin(at_zero[i].heading_rad);
+    }
+    if (std::hypot(sx, sy) < 1e-6 * static_cast<double>(sources.count())) {
+      return makeError(ErrorCode::InvalidArgument,
+                       "alignment: the heading sensors point in opposite directions; no forward direction");
+    }
+    heading = std::atan2(sy, sx);
+  }
+
+  Alignment out;
+  out.pose = params.pose;
+  out.forward_heading_rad = wrapAngle(heading);
+  const Quat q_world_body = bodyToWorld(heading);
+  for (std::size_t i = 0; i < kNodeCount; ++i) {
+    if (!present.test(i)) continue;
+    const NodeId node = nodeAt(i);
+    const Quat q_world_segment_expected = q_world_body * Skeleton::restOrientation(params.pose, node);
+    const SwingTwist err = splitAboutVertical(implied[i] * q_world_segment_expected.inverse());
+    out.tilt_error_rad[i] = err.tilt_rad;
+    out.heading_error_rad[i] = err.heading_rad;
+    if (err.tilt_rad > params.max_tilt_error_rad) {
+      return makeError(ErrorCode::InvalidArgument,
+                       "alignment: the sensor on " + nodeLabel(node, map) + " disagrees with the " +
+                           std::string(toString(params.pose)) + ": its segment is tilted " + deg(err.tilt_rad) +
+                           " from the pose (limit " + deg(params.max_tilt_error_rad) +
+                           "). Check the pose, and that the sensor sits on that segment the right way round");
+    }
+    if (std::abs(err.heading_rad) > params.max_heading_error_rad) {
+      return makeError(ErrorCode::InvalidArgument,
+                       "alignment: the sensor on " + nodeLabel(node, map) + " points " +
+                           deg(std::abs(err.heading_rad)) + " away from the body's forward heading (limit " +
+                           deg(params.max_heading_error_rad) +
+                           "). A magnetic disturbance near it, or a sensor on the wrong segment");
+    }
+    out.q_segment_sensor[i] = q_world_segment_expected.inverse() * still.nodes[i]->q_world_sensor;
+  }
+  return out;
+}
+
+}  // namespace imucap::body

@@ -1,0 +1,102 @@
+#include "imucap/body/bvh_export.hpp"
+
+#include <array>
+
+namespace imucap::body {
+namespace {
+
+constexpr double kCmPerM = 100.0;
+
+constexpr std::array<std::string_view, kBodyNodeCount> kBodyNames{
+    "Hips", "Spine", "Head", "LeftShoulder", "LeftArm", "LeftForeArm", "RightShoulder", "RightArm", "RightForeArm",
+    "LeftUpLeg", "LeftLeg", "LeftFoot", "RightUpLeg", "RightLeg", "RightFoot"};
+constexpr std::array<std::string_view, 2 * kHandNodeCount> kHandNames{
+    "LeftHand",
+    "LeftHandThumb1", "LeftHandThumb2", "LeftHandThumb3",
+    "LeftHandIndex1", "LeftHandIndex2", "LeftHandIndex3",
+    "LeftHandMiddle1", "LeftHandMiddle2", "LeftHandMiddle3",
+    "LeftHandRing1", "LeftHandRing2", "LeftHandRing3",
+    "LeftHandPinky1", "LeftHandPinky2", "LeftHandPinky3",
+    "RightHand",
+    "RightHandThumb1", "RightHandThumb2", "RightHandThumb3",
+    "RightHandIndex1", "RightHandIndex2", "RightHandIndex3",
+    "RightHandMiddle1", "RightHandMiddle2", "RightHandMiddle3",
+    "RightHandRing1", "RightHandRing2", "RightHandRing3",
+    "RightHandPinky1", "RightHandPinky2", "RightHandPinky3"};
+
+constexpr std::array<BvhChannel, 3> kRotationChannels{BvhChannel::Zrotation, BvhChannel::Xrotation,
+                                                      BvhChannel::Yrotation};
+
+}  // namespace
+
+std::string_view bvhJointName(NodeId node) {
+  const std::size_t i = index(node);
+  return i < kBodyNodeCount ? kBodyNames[i] : kHandNames[i - kBodyNodeCount];
+}
+
+BvhWriter::BvhWriter(const Skeleton& skeleton, BvhExportParams params) : params_(params) {
+  Mat3 b;
+  b << 0, 1, 0,  //
+      0, 0, 1,   //
+      1, 0, 0;
+  b_ = Quat(b);
+  c_ = b_ * bodyToWorld(params_.forward_heading_rad).inverse();
+  clip_.frame_time_s = params_.frame_time_s;
+
+  auto included = [this](NodeId n) { return params_.include_fingers || kindOf(n) != SegmentKind::Phalanx; };
+  // Depth-first over our tree, children in NodeId order.
+  std::vector<NodeId> todo{NodeId::Pelvis};
+  while (!todo.empty()) {
+    const NodeId node = todo.back();
+    todo.pop_back();
+    BvhJoint joint;
+    joint.name = std::string(bvhJointName(node));
+    const auto parent = parentOf(node);
+    if (parent) {
+      joint.parent = joint_of_[index(*parent)];
+      joint.offset = kCmPerM * (b_ * skeleton.jointOffset(node));
+      joint.channels.assign(kRotationChannels.begin(), kRotationChannels.end());
+    } else {
+      joint.channels = {BvhChannel::Xposition, BvhChannel::Yposition, BvhChannel::Zposition};
+      joint.channels.insert(joint.channels.end(), kRotationChannels.begin(), kRotationChannels.end());
+    }
+    if (const auto& end = skeleton.endOffset(node)) joint.end_site = kCmPerM * (b_ * *end);
+    if (kindOf(node) == SegmentKind::Hand && !params_.include_fingers) {
+      const Side side = sideOf(node);
+      const NodeId mp = fingerNode(side, Finger::Middle, 0);
+      const Vec3 tip = skeleton.jointOffset(mp) + skeleton.jointOffset(fingerNode(side, Finger::Middle, 1)) +
+                       skeleton.jointOffset(fingerNode(side, Finger::Middle, 2)) +
+                       *skeleton.endOffset(fingerNode(side, Finger::Middle, 2));
+      joint.end_site = kCmPerM * (b_ * tip);
+    }
+    joint_of_[index(node)] = clip_.addJoint(std::move(joint));
+    node_of_joint_.push_back(node);
+    for (std::size_t k = kNodeCount; k-- > 0;) {
+      const NodeId child = nodeAt(k);
+      if (parentOf(child) == node && included(child)) todo.push_back(child);
+    }
+  }
+}
+
+Vec3 BvhWriter::toBvhPosition_cm(const Vec3& world_m) const { return kCmPerM * (c_ * world_m); }
+Quat BvhWriter::toBvhRotation(const Quat& q) const { return c_ * q * b_.inverse(); }
+Quat BvhWriter::fromBvhRotation(const Quat& g) const { return c_.inverse() * g * b_; }
+
+void BvhWriter::addFrame(const SegmentOrientations& q_world_segment, const Vec3& root_m) {
+  std::array<Quat, kNodeCount> g{};
+  for (std::size_t i = 0; i < kNodeCount; ++i) g[i] = toBvhRotation(q_world_segment[i]);
+  for (std::size_t j = 0; j < node_of_joint_.size(); ++j) {
+    const NodeId node = node_of_joint_[j];
+    const auto parent = parentOf(node);
+    const Quat local = parent ? g[index(*parent)].inverse() * g[index(node)] : g[index(node)];
+    if (!parent) {
+      const Vec3 p = toBvhPosition_cm(root_m);
+      clip_.values.insert(clip_.values.end(), {p.x(), p.y(), p.z()});
+    }
+    const auto e = quatToEulerZXY(local);
+    clip_.values.insert(clip_.values.end(), e.begin(), e.end());
+  }
+  ++clip_.frame_count;
+}
+
+}  // namespace imucap::body

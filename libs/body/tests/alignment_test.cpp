@@ -1,0 +1,203 @@
+#include "imucap/body/alignment.hpp"
+#include "imucap/body/kinematics.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cstdint>
+
+using namespace imucap;
+using namespace imucap::body;
+
+namespace {
+
+/// Deterministic uniform numbers in [-1, 1] (splitmix64), the same on every platform.
+class Rng {
+ public:
+  explicit Rng(std::uint64_t seed) : s_(seed) {}
+  double uniform() {
+    std::uint64_t z = (s_ += 0x9E3779B97F4A7C15ULL);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+    z ^= z >> 31;
+    return static_cast<double>(z >> 11) / static_cast<double>(1ULL << 52) - 1.0;
+  }
+  Vec3 vec() { return Vec3(uniform(), uniform(), uniform()); }
+
+ private:
+  std::uint64_t s_;
+};
+
+constexpr double kHeading = 1.2;  // the performer faces 1.2 rad counter-clockwise from east
+
+/// Mounting rotations: up to `tilt_deg` about random horizontal-ish axes and `yaw_deg` about z.
+std::array<Quat, kNodeCount> mounts(Rng& rng, double tilt_deg, double yaw_deg) {
+  std::array<Quat, kNodeCount> m{};
+  for (auto& q : m) {
+    const Vec3 axis(rng.uniform(), rng.uniform(), 0.0);
+    q = Quat::fromAxisAngle(Vec3::UnitZ(), degToRad(yaw_deg) * rng.uniform()) *
+        Quat::fromAxisAngle(axis, degToRad(tilt_deg) * std::abs(rng.uniform()));
+  }
+  return m;
+}
+
+/// Two seconds at 100 Hz of a pose held still with sensor noise (0.2 deg jitter, 0.01 rad/s gyro).
+StillPoseRecorder holdPose(RestPose pose, const std::array<Quat, kNodeCount>& q_segment_sensor, Rng& rng,
+                           const NodeMask& nodes = allNodesMask()) {
+  StillPoseRecorder rec;
+  for (int k = 0; k < 200; ++k) {
+    for (std::size_t i = 0; i < kNodeCount; ++i) {
+      if (!nodes.test(i)) continue;
+      const Quat q_world_segment = bodyToWorld(kHeading) * Skeleton::restOrientation(pose, nodeAt(i));
+      const Quat jitter = Quat::exp(degToRad(0.2) * rng.vec());
+      rec.add(nodeAt(i), q_world_segment * q_segment_sensor[i] * jitter, 0.01 * rng.vec());
+    }
+  }
+  return rec;
+}
+
+}  // namespace
+
+TEST(MeanOrientation, AveragesAndIgnoresSign) {
+  const Quat a = Quat::fromAxisAngle(Vec3::UnitZ(), 0.1);
+  const Quat b = Quat::fromAxisAngle(Vec3::UnitZ(), 0.3);
+  const Quat b_neg(-b.w(), -b.x(), -b.y(), -b.z());
+  const std::array<Quat, 2> qs{a, b_neg};
+  auto m = meanOrientation(qs);
+  ASSERT_TRUE(m);
+  EXPECT_TRUE(m->isApprox(Quat::fromAxisAngle(Vec3::UnitZ(), 0.2), 1e-9));
+  EXPECT_FALSE(meanOrientation({}));
+}
+
+TEST(Alignment, RecoversKnownMountingsWithAGivenForward) {
+  for (const RestPose pose : {RestPose::TPose, RestPose::NPose}) {
+    Rng rng(7);
+    const auto truth = mounts(rng, 25.0, 20.0);
+    auto still = holdPose(pose, truth, rng).finish();
+    ASSERT_TRUE(still) << still.error().describe();
+    AlignmentParams params;
+    params.pose = pose;
+    params.heading_source = HeadingSource::Given;
+    params.forward_heading_rad = kHeading;
+    auto a = align(*still, params);
+    ASSERT_TRUE(a) << a.error().describe();
+    EXPECT_TRUE(a->aligned().all());
+    for (std::size_t i = 0; i < kNodeCount; ++i) {
+      EXPECT_LT(radToDeg(a->q_segment_sensor[i]->angleTo(truth[i])), 0.1) << nodeName(nodeAt(i));
+    }
+  }
+}
+
+TEST(Alignment, HeadingFromPelvisAndChestBringsAllSensorsToOneForward) {
+  Rng rng(11);
+  auto truth = mounts(rng, 20.0, 0.0);  // tilts only: the trunk sensors' heading is the body's
+  // ... plus an extra mounting turn about the segment's vertical axis on a few limbs, which alignment must measure.
+  truth[index(NodeId::LeftForearm)] = Quat::fromAxisAngle(Vec3::UnitZ(), 0.5) * truth[index(NodeId::LeftForearm)];
+  truth[index(NodeId::RightShank)] = Quat::fromAxisAngle(Vec3::UnitZ(), -0.6) * truth[index(NodeId::RightShank)];
+  auto still = holdPose(RestPose::TPose, truth, rng).finish();
+  ASSERT_TRUE(still);
+  AlignmentParams params;
+  params.max_heading_error_rad = degToRad(40.0);
+  auto a = align(*still, params);
+  ASSERT_TRUE(a) << a.error().describe();
+  EXPECT_LT(std::abs(radToDeg(wrapAngle(a->forward_heading_rad - kHeading))), 0.1);
+  for (std::size_t i = 0; i < kNodeCount; ++i) {
+    EXPECT_LT(radToDeg(a->q_segment_sensor[i]->angleTo(truth[i])), 0.1) << nodeName(nodeAt(i));
+  }
+  // Solving a later frame: the segment orientation comes back from the sensor's.
+  const Quat q_world_segment = Quat::fromAxisAngle(Vec3(0.3, -1, 0.2), 0.9);
+  const Quat q_world_sensor = q_world_segment * truth[index(NodeId::LeftForearm)];
+  EXPECT_LT(radToDeg(a->segmentOrientation(NodeId::LeftForearm, q_world_sensor)->angleTo(q_world_segment)), 0.1);
+}
+
+TEST(Alignment, TrunkMountYawShiftsEverySensorAlike) {
+  // A yawed pelvis/chest mount shifts the forward estimate; every segment then turns by the same heading, so the
+  // pose stays consistent (no joint angles appear).
+  Rng rng(3);
+  auto truth = mounts(rng, 15.0, 0.0);
+  truth[index(NodeId::Pelvis)] = Quat::fromAxisAngle(Vec3::UnitZ(), degToRad(8.0)) * truth[index(NodeId::Pelvis)];
+  truth[index(NodeId::Chest)] = Quat::fromAxisAngle(Vec3::UnitZ(), degToRad(4.0)) * truth[index(NodeId::Chest)];
+  auto still = holdPose(RestPose::TPose, truth, rng).finish();
+  ASSERT_TRUE(still);
+  auto a = align(*still);
+  ASSERT_TRUE(a) << a.error().describe();
+  EXPECT_NEAR(radToDeg(wrapAngle(a->forward_heading_rad - kHeading)), 6.0, 0.1);
+  const Quat common = *a->q_segment_sensor[0] * truth[0].inverse();
+  for (std::size_t i = 0; i < kNodeCount; ++i) {
+    EXPECT_LT(radToDeg((*a->q_segment_sensor[i] * truth[i].inverse()).angleTo(common)), 0.1);
+  }
+}
+
+TEST(Alignment, WorksOnAPartialSuit) {
+  Rng rng(5);
+  const auto truth = mounts(rng, 10.0, 5.0);
+  const NodeMask gloves = gloveNodesMask(Side::Left) | gloveNodesMask(Side::Right);
+  auto still = holdPose(RestPose::TPose, truth, rng, gloves).finish();
+  ASSERT_TRUE(still);
+  auto a = align(*still);
+  ASSERT_TRUE(a) << a.error().describe();
+  EXPECT_EQ(a->aligned(), gloves);
+  EXPECT_FALSE(a->segmentOrientation(NodeId::Pelvis, Quat::identity()));
+  EXPECT_LT(std::abs(radToDeg(wrapAngle(a->forward_heading_rad - kHeading))), 5.0);
+}
+
+TEST(Alignment, RefusesAPoseThatWasNotHeldStill) {
+  Rng rng(9);
+  const auto truth = mounts(rng, 10.0, 10.0);
+  StillPoseRecorder rec = holdPose(RestPose::TPose, truth, rng, allNodesMask());
+  rec.clear();
+  for (int k = 0; k < 200; ++k) {
+    for (std::size_t i = 0; i < kNodeCount; ++i) {
+      Quat q = bodyToWorld(kHeading) * truth[i];
+      Vec3 gyro = Vec3::Zero();
+      if (nodeAt(i) == NodeId::LeftForearm) {  // the left forearm swings 20 deg during the hold
+        q = q * Quat::fromAxisAngle(Vec3::UnitX(), degToRad(20.0) * k / 200.0);
+        gyro = Vec3(degToRad(20.0) / 2.0, 0, 0);
+      }
+      rec.add(nodeAt(i), q, gyro);
+    }
+  }
+  const SensorMap map = SensorMap::defaultMap();
+  auto still = rec.finish({}, &map);
+  ASSERT_FALSE(still);
+  EXPECT_NE(still.error().message.find("not held still"), std::string::npos) << still.error().message;
+  EXPECT_NE(still.error().message.find("left_forearm (channel 5)"), std::string::npos) << still.error().message;
+
+  StillPoseRecorder short_hold;
+  for (int k = 0; k < 5; ++k) short_hold.add(NodeId::Head, Quat::identity(), Vec3::Zero());
+  auto too_short = short_hold.finish();
+  ASSERT_FALSE(too_short);
+  EXPECT_NE(too_short.error().message.find("hold the pose longer"), std::string::npos);
+}
+
+TEST(Alignment, RefusesASensorThatDisagrees) {
+  Rng rng(13);
+  auto truth = mounts(rng, 5.0, 5.0);
+  // The right upper arm's sensor is strapped on upside down (or on the wrong segment).
+  truth[index(NodeId::RightUpperArm)] = Quat::fromAxisAngle(Vec3::UnitX(), kPi) * truth[index(NodeId::RightUpperArm)];
+  auto still = holdPose(RestPose::TPose, truth, rng).finish();
+  ASSERT_TRUE(still);
+  const SensorMap map = SensorMap::defaultMap();
+  auto a = align(*still, {}, &map);
+  ASSERT_FALSE(a);
+  EXPECT_NE(a.error().message.find("right_upper_arm (channel 7) disagrees with the T-pose"), std::string::npos)
+      << a.error().message;
+
+  // A thigh sensor whose heading is 70 deg off (a magnetic disturbance).
+  truth = mounts(rng, 5.0, 5.0);
+  truth[index(NodeId::LeftThigh)] = Quat::fromAxisAngle(Vec3::UnitZ(), degToRad(70.0)) * truth[index(NodeId::LeftThigh)];
+  still = holdPose(RestPose::TPose, truth, rng).finish();
+  ASSERT_TRUE(still);
+  a = align(*still);
+  ASSERT_FALSE(a);
+  EXPECT_NE(a.error().message.find("left_thigh points "), std::string::npos) << a.error().message;
+  EXPECT_NE(a.error().message.find("forward heading"), std::string::npos) << a.error().message;
+
+  // The same data in an N-pose check: the arms disagree with the pose.
+  truth = mounts(rng, 5.0, 5.0);
+  still = holdPose(RestPose::TPose, truth, rng).finish();
+  AlignmentParams npose;
+  npose.pose = RestPose::NPose;
+  a = align(*still, npose);
+  ASSERT_FALSE(a);
+  EXPECT_NE(a.error().message.find("disagrees with the N-pose"), std::string::npos) << a.error().message;
+}
