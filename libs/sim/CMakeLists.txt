@@ -1,0 +1,48 @@
+# The simulated suit: the device side of the wire (sensor model, motion, flash, faults) over real sockets.
+if(NOT TARGET imucap::protocol)
+  return()
+endif()
+
+imucap_add_library(sim
+  SOURCES
+    src/motion.cpp
+    src/sensor_model.cpp
+    src/flash_store.cpp
+    src/fault_injector.cpp
+    src/status_model.cpp
+    src/params_check.cpp
+    src/announcer.cpp
+    src/data_streamer.cpp
+    src/control_connection.cpp
+    src/simulated_suit.cpp
+    src/suit_requests.cpp
+  PUBLIC_DEPS imucap::protocol imucap::core
+  PRIVATE_DEPS nlohmann_json::nlohmann_json Threads::Threads)
+# Asio is header-only and standalone (Debian libasio-dev).
+target_compile_definitions(imucap_sim PUBLIC ASIO_STANDALONE ASIO_NO_DEPRECATED)
+target_link_libraries(imucap_sim PUBLIC Threads::Threads)
+if(IMUCAP_SANITIZE MATCHES "thread" AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  # g++ warns that TSan does not model std::atomic_thread_fence, which Asio's handler invocation uses. Asio's
+  # scheduler also hands handlers over under a mutex, which TSan does see, so the warning is noise here.
+  target_compile_options(imucap_sim PRIVATE -Wno-tsan)
+endif()
+
+imucap_add_test(sim_tests
+  SOURCES
+    tests/sensor_model_test.cpp
+    tests/flash_store_test.cpp
+    tests/fault_injector_test.cpp
+    tests/test_host.cpp
+    tests/suit_session_test.cpp
+    tests/suit_faults_test.cpp
+  DEPS imucap::sim
+  LABELS sim
+  TIMEOUT 60)
+if(TARGET sim_tests)
+  # The unit tests reach the suit's internal pieces (flash store, fault injector, status model, Asio wrapper).
+  target_include_directories(sim_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+  target_link_libraries(sim_tests PRIVATE nlohmann_json::nlohmann_json)
+  if(IMUCAP_SANITIZE MATCHES "thread" AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    target_compile_options(sim_tests PRIVATE -Wno-tsan)  # the test host uses Asio too (see above)
+  endif()
+endif()

@@ -1,0 +1,219 @@
+#include "data_streamer.hpp"
+
+#include "imucap/protocol/codec.hpp"
+
+#include <chrono>
+
+namespace imucap::sim {
+namespace {
+
+Duration periodOf(unsigned rate_hz) {
+  return std::chrono::duration_cast<Duration>(std::chrono::nanoseconds(1'000'000'000LL / rate_hz));
+}
+
+std::unique_ptr<MotionSource> makeMotion(const SuitParams& params) {
+  SimpleMotionParams motion;
+  motion.rotate = params.motion == MotionKind::SlowRotation;
+  motion.seed = params.seed;
+  return std::make_unique<SimpleMotion>(motion, protocol::kChannelCount);
+}
+
+std::vector<Icm20948Model> makeSensors(const SuitParams& params) {
+  Icm20948Params sensor;
+  sensor.ranges = params.ranges;
+  std::vector<Icm20948Model> out;
+  out.reserve(protocol::kChannelCount);
+  for (std::size_t c = 0; c < protocol::kChannelCount; ++c) out.emplace_back(sensor, params.seed, c);
+  return out;
+}
+
+}  // namespace
+
+DataStreamer::DataStreamer(asio::io_context& io, asio::ip::udp::socket& socket, const SuitParams& params,
+                           CounterBoard& counters, Logger logger, SteadyTime boot)
+    : socket_(socket),
+      timer_(io),
+      params_(params),
+      counters_(counters),
+      log_(std::move(logger)),
+      boot_(boot),
+      motion_(makeMotion(params)),
+      sensors_(makeSensors(params)),
+      field_world_uT_(earthField_uT(EarthFieldParams{})),
+      faults_(params.faults, params.seed),
+      rate_hz_(params.sample_rate_hz),
+      period_(periodOf(params.sample_rate_hz)),
+      mag_period_(periodOf(params.mag_rate_hz)) {}
+
+void DataStreamer::beginSession(const asio::ip::udp::endpoint& destination, std::uint32_t session_id) {
+  endSession();
+  destination_ = destination;
+  session_id_ = session_id;
+  sequence_ = 0;
+  session_frames_ = 0;
+  stream_start_.reset();
+  send_error_logged_ = false;
+}
+
+void DataStreamer::start(std::uint16_t rate_hz) {
+  if (streaming_) return;
+  streaming_ = true;
+  rate_hz_ = rate_hz;
+  period_ = periodOf(rate_hz);
+  const SteadyTime now = std::chrono::steady_clock::now();
+  if (!stream_start_) stream_start_ = now;
+  next_ = now;
+  next_mag_ = now;
+  last_instant_.reset();
+  arm();
+}
+
+void DataStreamer::setRate(std::uint16_t rate_hz) {
+  if (rate_hz == rate_hz_) return;
+  rate_hz_ = rate_hz;
+  period_ = periodOf(rate_hz);
+  if (!streaming_ || !last_instant_) return;
+  next_ = *last_instant_ + period_;
+  arm();
+}
+
+void DataStreamer::stop() {
+  if (!streaming_) return;
+  streaming_ = false;
+  ++generation_;
+  timer_.cancel();
+  flushHeld();
+}
+
+void DataStreamer::endSession() {
+  stop();
+  session_id_ = 0;
+}
+
+std::uint64_t DataStreamer::dropoutMask(SteadyTime now) const {
+  if (!stream_start_) return 0;
+  return faults_.dropoutMask(toSeconds(now - *stream_start_)) & params_.fitted_mask;
+}
+
+std::uint64_t DataStreamer::takeSaturatedMask() {
+  const std::uint64_t mask = saturated_mask_;
+  saturated_mask_ = 0;
+  return mask;
+}
+
+void DataStreamer::arm() {
+  const std::uint64_t generation = ++generation_;
+  timer_.expires_at(next_);
+  timer_.async_wait([this, generation](const std::error_code& ec) { onTimer(generation, ec); });
+}
+
+void DataStreamer::onTimer(std::uint64_t generation, const std::error_code& ec) {
+  if (ec || generation != generation_ || !streaming_) return;
+  const SteadyTime now = std::chrono::steady_clock::now();
+  for (int sent = 0; sent < kMaxBurst && next_ <= now; ++sent) {
+    emitFrame(next_);
+    next_ += period_;
+  }
+  if (next_ <= now) {
+    const auto behind = (now - next_) / period_ + 1;
+    next_ += behind * period_;
+    counters_.add(&SuitCounters::timing_slips);
+    log_.debug("streamer fell behind; skipped {} sampling instants", behind);
+  }
+  arm();
+}
+
+void DataStreamer::emitFrame(SteadyTime instant) {
+  last_instant_ = instant;
+  const Duration since_boot = instant - boot_;
+  const double t_s = toSeconds(since_boot);
+  const std::uint64_t present = params_.fitted_mask & ~dropoutMask(instant);
+  bool mag_instant = false;
+  if (instant >= next_mag_) {
+    mag_instant = true;
+    next_mag_ += mag_period_;
+    if (next_mag_ <= instant) next_mag_ = instant + mag_period_;
+  }
+
+  frame_.session_id = session_id_;
+  frame_.sequence = sequence_++;
+  frame_.device_time_us = static_cast<std::uint64_t>(toMicroseconds(since_boot));
+  frame_.presence_mask = present;
+  frame_.mag_new_mask = 0;
+  const double odr_hz = static_cast<double>(rate_hz_);
+  for (std::size_t c = 0; c < protocol::kChannelCount; ++c) {
+    const std::uint64_t bit = std::uint64_t{1} << c;
+    if ((present & bit) == 0) {
+      frame_.nodes[c] = protocol::NodeSample{};
+      continue;
+    }
+    // A channel's first frame always carries a measured magnetometer value.
+    const bool new_mag = mag_instant || (has_mag_mask_ & bit) == 0;
+    const SensorReading reading = sensors_[c].read(motion_->kinematics(c, t_s), field_world_uT_, t_s, odr_hz, new_mag);
+    frame_.nodes[c] = reading.sample;
+    if (new_mag) {
+      frame_.mag_new_mask |= bit;
+      has_mag_mask_ |= bit;
+    }
+    if (reading.saturated) saturated_mask_ |= bit;
+  }
+  ++session_frames_;
+  counters_.add(&SuitCounters::frames_generated);
+
+  const std::size_t size = protocol::encodeDataFrame(frame_, buffer_);
+  if (size == 0) {
+    log_.error("data frame does not fit a datagram; not sent");
+    return;
+  }
+  const std::span<std::uint8_t> datagram(buffer_.data(), size);
+  switch (faults_.next()) {
+    case FrameFault::None:
+      send(datagram);
+      if (held_size_ != 0) {
+        // The held frame goes out right after its successor.
+        send(std::span<const std::uint8_t>(held_.data(), held_size_));
+        held_size_ = 0;
+        counters_.add(&SuitCounters::frames_reordered);
+      }
+      break;
+    case FrameFault::Drop:
+      counters_.add(&SuitCounters::frames_dropped);
+      break;
+    case FrameFault::Reorder:
+      std::copy(datagram.begin(), datagram.end(), held_.begin());
+      held_size_ = size;
+      break;
+    case FrameFault::Duplicate:
+      send(datagram);
+      send(datagram);
+      counters_.add(&SuitCounters::frames_duplicated);
+      break;
+    case FrameFault::Corrupt:
+      datagram[faults_.corruptOffset(size)] ^= faults_.corruptMask();
+      send(datagram);
+      counters_.add(&SuitCounters::frames_corrupted);
+      break;
+  }
+}
+
+void DataStreamer::flushHeld() {
+  if (held_size_ == 0) return;
+  send(std::span<const std::uint8_t>(held_.data(), held_size_));
+  held_size_ = 0;
+}
+
+void DataStreamer::send(std::span<const std::uint8_t> datagram) {
+  std::error_code ec;
+  socket_.send_to(asio::buffer(datagram.data(), datagram.size()), destination_, 0, ec);
+  if (ec) {
+    if (!send_error_logged_) {
+      log_.warn("cannot send data to {}:{}: {}", destination_.address().to_string(), destination_.port(),
+                ec.message());
+      send_error_logged_ = true;
+    }
+    return;
+  }
+  counters_.add(&SuitCounters::datagrams_sent);
+}
+
+}  // namespace imucap::sim
