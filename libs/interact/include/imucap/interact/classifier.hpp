@@ -1,0 +1,93 @@
+#pragma once
+// Gesture classifiers on HandFeatures.
+//
+// - Template (the suit's original method): per gesture a template E of the ten mean distances; the score is
+//   T = sum_k a_k |d_k - E_k| with a_k = d_k / sum(d); a gesture is recognised when T is below its threshold.
+// - Gaussian: per gesture the mean and a shrunk covariance of all 16 features; the score is the Mahalanobis
+//   distance, and a gesture is recognised when it is below the gesture's threshold.
+// Both decide the same way: among the gestures whose score is below their threshold, the one with the lowest
+// score / threshold wins; when none is below, the label is "none". Thresholds are chosen on the training samples
+// (including samples of other hand shapes labelled "none") to maximise the training accuracy.
+
+#include "imucap/core/result.hpp"
+#include "imucap/interact/features.hpp"
+
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace imucap::interact {
+
+inline constexpr std::string_view kNoneLabel = "none";
+
+enum class ClassifierMethod : std::uint8_t { Template, Gaussian };
+std::string_view toString(ClassifierMethod m);
+
+struct GestureClass {
+  std::string label;
+  std::vector<double> mean;     ///< Template: 10 distances; Gaussian: 16 features
+  std::vector<double> inv_cov;  ///< Gaussian only: inverse covariance, row-major 16 x 16
+  double threshold = 1.0;       ///< recognised when score < threshold
+};
+
+struct Classification {
+  int index = -1;                   ///< winning class, -1 for none
+  double score = 0.0;               ///< score / threshold of the winner (< 1), or the lowest one for none
+  std::vector<double> normalised;   ///< score / threshold per class
+};
+
+class GestureClassifier {
+ public:
+  ClassifierMethod method = ClassifierMethod::Gaussian;
+  std::vector<GestureClass> classes;
+
+  /// The raw score of class c (T for Template, Mahalanobis distance for Gaussian).
+  double rawScore(std::size_t c, const HandFeatures& f) const;
+  Classification classify(const HandFeatures& f) const;
+  /// The label of a class index (kNoneLabel for -1).
+  std::string_view label(int index) const;
+  /// Index of a label, -1 when absent (or "none").
+  int indexOf(std::string_view label) const;
+};
+
+struct LabelledFeatures {
+  std::string label;  ///< a gesture, or "none" for samples that must not be recognised
+  HandFeatures features;
+};
+
+struct TrainParams {
+  double shrinkage = 0.3;         ///< Gaussian: covariance pulled this fraction towards its diagonal
+  double variance_floor = 2e-5;   ///< Gaussian: added to every variance (features are ~0..1)
+  std::size_t min_samples = 5;    ///< per gesture
+};
+
+Result<GestureClassifier> trainTemplate(const std::vector<LabelledFeatures>& samples);
+Result<GestureClassifier> trainGaussian(const std::vector<LabelledFeatures>& samples, const TrainParams& params = {});
+/// Fraction of samples labelled right.
+double accuracy(const GestureClassifier& classifier, const std::vector<LabelledFeatures>& samples);
+
+/// Both classifiers and which one is used by default.
+struct GestureModel {
+  GestureClassifier template_classifier;
+  GestureClassifier gaussian;
+  ClassifierMethod default_method = ClassifierMethod::Gaussian;
+  double validation_accuracy_template = 0.0;  ///< on the validation split of the training samples
+  double validation_accuracy_gaussian = 0.0;
+
+  const GestureClassifier& active() const {
+    return default_method == ClassifierMethod::Gaussian ? gaussian : template_classifier;
+  }
+  std::string toJson() const;
+  static Result<GestureModel> fromJson(std::string_view json);
+};
+
+/// Trains both classifiers; every fifth sample is first held back to pick the default (the more accurate one on
+/// those), then both are refitted on all samples.
+Result<GestureModel> trainModel(const std::vector<LabelledFeatures>& samples, const TrainParams& params = {});
+
+/// The default templates: libs/interact/data/default_templates.json, compiled into the library.
+Result<GestureModel> defaultGestureModel();
+/// The text of that file.
+std::string_view defaultTemplatesJson();
+
+}  // namespace imucap::interact

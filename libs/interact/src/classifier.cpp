@@ -1,0 +1,247 @@
+#include "imucap/interact/classifier.hpp"
+
+#include <Eigen/Dense>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+
+namespace imucap::interact {
+namespace {
+
+using ScoreMatrix = std::vector<std::vector<double>>;  // [sample][class]
+
+int decide(const std::vector<double>& raw, const std::vector<double>& thr) {
+  int best = -1;
+  double best_norm = 1.0;
+  for (std::size_t c = 0; c < raw.size(); ++c) {
+    const double n = raw[c] / thr[c];
+    if (n < best_norm) {
+      best_norm = n;
+      best = static_cast<int>(c);
+    }
+  }
+  return best;
+}
+
+std::size_t countRight(const ScoreMatrix& s, const std::vector<int>& truth, const std::vector<double>& thr) {
+  std::size_t right = 0;
+  for (std::size_t i = 0; i < s.size(); ++i) right += decide(s[i], thr) == truth[i] ? 1U : 0U;
+  return right;
+}
+
+/// Per-class thresholds by coordinate ascent on the training accuracy; in a run of equally good thresholds the
+/// middle one is taken (margin both ways).
+std::vector<double> chooseThresholds(const ScoreMatrix& s, const std::vector<int>& truth, std::size_t classes) {
+  std::vector<double> thr(classes, 0.0);
+  std::vector<std::vector<double>> candidates(classes);
+  for (std::size_t c = 0; c < classes; ++c) {
+    std::vector<double> own;
+    for (std::size_t i = 0; i < s.size(); ++i)
+      if (truth[i] == static_cast<int>(c)) own.push_back(s[i][c]);
+    std::sort(own.begin(), own.end());
+    const double top = own.empty() ? 1.0 : own.back();
+    std::vector<double> all;
+    for (const auto& row : s)
+      if (row[c] <= 3.0 * top) all.push_back(row[c]);
+    std::sort(all.begin(), all.end());
+    const std::size_t n = std::min<std::size_t>(all.size(), 400);
+    for (std::size_t k = 0; k < n; ++k) {
+      const std::size_t at = all.size() * k / n;
+      candidates[c].push_back(all[at] * (1.0 + 1e-9) + 1e-12);
+    }
+    candidates[c].push_back(top * 1.5 + 1e-12);
+    std::sort(candidates[c].begin(), candidates[c].end());
+    thr[c] = top * (1.0 + 1e-9) + 1e-12;
+  }
+  for (int sweep = 0; sweep < 3; ++sweep) {
+    for (std::size_t c = 0; c < classes; ++c) {
+      std::size_t best = 0;
+      std::size_t first = 0;
+      std::size_t last = 0;
+      for (std::size_t k = 0; k < candidates[c].size(); ++k) {
+        thr[c] = candidates[c][k];
+        const std::size_t right = countRight(s, truth, thr);
+        if (right > best) {
+          best = right;
+          first = last = k;
+        } else if (right == best && last + 1 == k) {
+          last = k;
+        }
+      }
+      thr[c] = candidates[c][(first + last) / 2];
+    }
+  }
+  return thr;
+}
+
+struct Grouped {
+  std::vector<std::string> labels;  // gestures in first-seen order (not "none")
+  std::vector<int> truth;           // per sample, -1 for none
+};
+
+Result<Grouped> group(const std::vector<LabelledFeatures>& samples, std::size_t min_samples) {
+  Grouped g;
+  std::map<std::string, std::size_t> count;
+  for (const auto& s : samples) {
+    if (s.label.empty()) return makeError(ErrorCode::InvalidArgument, "training sample without a label");
+    if (s.label == kNoneLabel) {
+      g.truth.push_back(-1);
+      continue;
+    }
+    auto it = std::find(g.labels.begin(), g.labels.end(), s.label);
+    if (it == g.labels.end()) {
+      g.labels.push_back(s.label);
+      it = g.labels.end() - 1;
+    }
+    ++count[s.label];
+    g.truth.push_back(static_cast<int>(it - g.labels.begin()));
+  }
+  if (g.labels.empty()) return makeError(ErrorCode::InvalidArgument, "no gesture samples to train on (only \"none\")");
+  for (const auto& [label, n] : count)
+    if (n < min_samples)
+      return makeError(ErrorCode::InvalidArgument, "gesture '" + label + "' has " + std::to_string(n) +
+                                                       " samples; at least " + std::to_string(min_samples) +
+                                                       " are needed");
+  return g;
+}
+
+Result<GestureClassifier> fit(ClassifierMethod method, const std::vector<LabelledFeatures>& samples,
+                              const TrainParams& params) {
+  auto grouped = group(samples, params.min_samples);
+  if (!grouped) return std::move(grouped).error();
+  const std::size_t dim = method == ClassifierMethod::Template ? kDistanceFeatureCount : kFeatureCount;
+  GestureClassifier cls;
+  cls.method = method;
+  for (std::size_t c = 0; c < grouped->labels.size(); ++c) {
+    Eigen::VectorXd mean = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(dim));
+    std::size_t n = 0;
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+      if (grouped->truth[i] != static_cast<int>(c)) continue;
+      for (std::size_t k = 0; k < dim; ++k) mean[static_cast<Eigen::Index>(k)] += samples[i].features.value[k];
+      ++n;
+    }
+    mean /= static_cast<double>(n);
+    GestureClass gc;
+    gc.label = grouped->labels[c];
+    gc.mean.assign(mean.data(), mean.data() + dim);
+    if (method == ClassifierMethod::Gaussian) {
+      const auto d = static_cast<Eigen::Index>(dim);
+      Eigen::MatrixXd cov = Eigen::MatrixXd::Zero(d, d);
+      for (std::size_t i = 0; i < samples.size(); ++i) {
+        if (grouped->truth[i] != static_cast<int>(c)) continue;
+        Eigen::VectorXd x(d);
+        for (Eigen::Index k = 0; k < d; ++k) x[k] = samples[i].features.value[static_cast<std::size_t>(k)] - mean[k];
+        cov += x * x.transpose();
+      }
+      cov /= static_cast<double>(std::max<std::size_t>(n - 1, 1));
+      const Eigen::MatrixXd diag = cov.diagonal().asDiagonal();
+      cov = (1.0 - params.shrinkage) * cov + params.shrinkage * diag;
+      cov += params.variance_floor * Eigen::MatrixXd::Identity(d, d);
+      const Eigen::MatrixXd inv = cov.ldlt().solve(Eigen::MatrixXd::Identity(d, d));
+      gc.inv_cov.resize(dim * dim);
+      for (Eigen::Index r = 0; r < d; ++r)
+        for (Eigen::Index k = 0; k < d; ++k) gc.inv_cov[static_cast<std::size_t>(r * d + k)] = inv(r, k);
+    }
+    cls.classes.push_back(std::move(gc));
+  }
+  ScoreMatrix scores(samples.size(), std::vector<double>(cls.classes.size()));
+  for (std::size_t i = 0; i < samples.size(); ++i)
+    for (std::size_t c = 0; c < cls.classes.size(); ++c) scores[i][c] = cls.rawScore(c, samples[i].features);
+  const auto thr = chooseThresholds(scores, grouped->truth, cls.classes.size());
+  for (std::size_t c = 0; c < cls.classes.size(); ++c) cls.classes[c].threshold = thr[c];
+  return cls;
+}
+
+}  // namespace
+
+std::string_view toString(ClassifierMethod m) { return m == ClassifierMethod::Template ? "template" : "gaussian"; }
+
+double GestureClassifier::rawScore(std::size_t c, const HandFeatures& f) const {
+  const GestureClass& gc = classes[c];
+  if (method == ClassifierMethod::Template) {
+    double sum = 0.0;
+    for (std::size_t k = 0; k < kDistanceFeatureCount; ++k) sum += f.value[k];
+    if (!(sum > 0.0)) return std::numeric_limits<double>::infinity();
+    double t = 0.0;
+    for (std::size_t k = 0; k < kDistanceFeatureCount; ++k) t += f.value[k] / sum * std::abs(f.value[k] - gc.mean[k]);
+    return t;
+  }
+  std::array<double, kFeatureCount> x{};
+  for (std::size_t k = 0; k < kFeatureCount; ++k) x[k] = f.value[k] - gc.mean[k];
+  double m2 = 0.0;
+  for (std::size_t r = 0; r < kFeatureCount; ++r) {
+    double row = 0.0;
+    for (std::size_t k = 0; k < kFeatureCount; ++k) row += gc.inv_cov[r * kFeatureCount + k] * x[k];
+    m2 += x[r] * row;
+  }
+  return std::sqrt(std::max(m2, 0.0));
+}
+
+Classification GestureClassifier::classify(const HandFeatures& f) const {
+  Classification out;
+  out.normalised.resize(classes.size());
+  out.score = std::numeric_limits<double>::infinity();
+  for (std::size_t c = 0; c < classes.size(); ++c) {
+    out.normalised[c] = rawScore(c, f) / classes[c].threshold;
+    if (out.normalised[c] < out.score) {
+      out.score = out.normalised[c];
+      if (out.score < 1.0) out.index = static_cast<int>(c);
+    }
+  }
+  return out;
+}
+
+std::string_view GestureClassifier::label(int index) const {
+  if (index < 0 || static_cast<std::size_t>(index) >= classes.size()) return kNoneLabel;
+  return classes[static_cast<std::size_t>(index)].label;
+}
+
+int GestureClassifier::indexOf(std::string_view l) const {
+  for (std::size_t c = 0; c < classes.size(); ++c)
+    if (classes[c].label == l) return static_cast<int>(c);
+  return -1;
+}
+
+Result<GestureClassifier> trainTemplate(const std::vector<LabelledFeatures>& samples) {
+  return fit(ClassifierMethod::Template, samples, TrainParams{});
+}
+
+Result<GestureClassifier> trainGaussian(const std::vector<LabelledFeatures>& samples, const TrainParams& params) {
+  return fit(ClassifierMethod::Gaussian, samples, params);
+}
+
+double accuracy(const GestureClassifier& classifier, const std::vector<LabelledFeatures>& samples) {
+  if (samples.empty()) return 0.0;
+  std::size_t right = 0;
+  for (const auto& s : samples) right += classifier.label(classifier.classify(s.features).index) == s.label ? 1U : 0U;
+  return static_cast<double>(right) / static_cast<double>(samples.size());
+}
+
+Result<GestureModel> trainModel(const std::vector<LabelledFeatures>& samples, const TrainParams& params) {
+  std::vector<LabelledFeatures> fit_part;
+  std::vector<LabelledFeatures> check_part;
+  for (std::size_t i = 0; i < samples.size(); ++i) (i % 5 == 4 ? check_part : fit_part).push_back(samples[i]);
+  GestureModel model;
+  {
+    auto t = trainTemplate(fit_part);
+    if (!t) return std::move(t).error();
+    auto g = trainGaussian(fit_part, params);
+    if (!g) return std::move(g).error();
+    model.validation_accuracy_template = accuracy(*t, check_part);
+    model.validation_accuracy_gaussian = accuracy(*g, check_part);
+  }
+  model.default_method = model.validation_accuracy_gaussian >= model.validation_accuracy_template
+                             ? ClassifierMethod::Gaussian
+                             : ClassifierMethod::Template;
+  auto t = trainTemplate(samples);
+  if (!t) return std::move(t).error();
+  auto g = trainGaussian(samples, params);
+  if (!g) return std::move(g).error();
+  model.template_classifier = std::move(*t);
+  model.gaussian = std::move(*g);
+  return model;
+}
+
+}  // namespace imucap::interact

@@ -1,0 +1,127 @@
+// Scene JSON (interaction.hpp).
+#include "imucap/interact/interaction.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cmath>
+
+namespace imucap::interact {
+namespace {
+
+Result<double> positive(const nlohmann::json& j, const char* key, const std::string& where) {
+  if (!j.contains(key) || !j[key].is_number() || !(j[key].get<double>() > 0.0) || !std::isfinite(j[key].get<double>()))
+    return makeError(ErrorCode::InvalidArgument, where + ": needs \"" + key + "\" (a positive number, metres)");
+  return j[key].get<double>();
+}
+
+Result<Vec3> vec3(const nlohmann::json& j, const std::string& where) {
+  if (!j.is_array() || j.size() != 3 || !j[0].is_number() || !j[1].is_number() || !j[2].is_number())
+    return makeError(ErrorCode::InvalidArgument, where + ": expected [x, y, z]");
+  const Vec3 v(j[0].get<double>(), j[1].get<double>(), j[2].get<double>());
+  if (!v.allFinite()) return makeError(ErrorCode::InvalidArgument, where + ": not finite");
+  return v;
+}
+
+Result<SphereSet> shapeFrom(const nlohmann::json& j, const std::string& where) {
+  if (!j.is_object() || !j.contains("type") || !j["type"].is_string())
+    return makeError(ErrorCode::InvalidArgument, where + ": \"shape\" needs a \"type\" (sphere, box, capsule, "
+                                                         "cylinder or mesh)");
+  const std::string type = j["type"].get<std::string>();
+  SphereSetParams params;
+  if (j.contains("resolution_m")) {
+    auto r = positive(j, "resolution_m", where);
+    if (!r) return std::move(r).error();
+    params.resolution_m = *r;
+  }
+  if (type == "sphere") {
+    auto r = positive(j, "radius_m", where);
+    if (!r) return std::move(r).error();
+    return sphereSetFromSphere(*r);
+  }
+  if (type == "box") {
+    auto h = vec3(j.value("half_extents_m", nlohmann::json()), where + " half_extents_m");
+    if (!h) return std::move(h).error();
+    if (!(h->minCoeff() > 0)) return makeError(ErrorCode::InvalidArgument, where + ": half_extents_m must be > 0");
+    return sphereSetFromBox(*h, params);
+  }
+  if (type == "capsule" || type == "cylinder") {
+    auto r = positive(j, "radius_m", where);
+    if (!r) return std::move(r).error();
+    auto l = positive(j, type == "capsule" ? "half_length_m" : "half_height_m", where);
+    if (!l) return std::move(l).error();
+    return type == "capsule" ? sphereSetFromCapsule(*r, *l) : sphereSetFromCylinder(*r, *l, params);
+  }
+  if (type == "mesh") {
+    if (!j.contains("obj") || !j["obj"].is_string())
+      return makeError(ErrorCode::InvalidArgument, where + ": a mesh needs \"obj\" (the OBJ text)");
+    auto mesh = parseObj(j["obj"].get<std::string>());
+    if (!mesh) return makeError(ErrorCode::InvalidArgument, where + ": " + mesh.error().message);
+    auto set = sphereSetFromMesh(*mesh, params);
+    if (!set) return makeError(ErrorCode::InvalidArgument, where + ": " + set.error().message);
+    return set;
+  }
+  return makeError(ErrorCode::InvalidArgument, where + ": unknown shape type '" + type +
+                                                   "' (sphere, box, capsule, cylinder or mesh)");
+}
+
+}  // namespace
+
+bool SceneObject::hasTag(std::string_view tag) const { return std::find(tags.begin(), tags.end(), tag) != tags.end(); }
+
+std::string_view toString(EventType t) {
+  switch (t) {
+    case EventType::ContactBegin: return "contact_begin";
+    case EventType::ContactStay: return "contact_stay";
+    case EventType::ContactEnd: return "contact_end";
+    case EventType::Grabbed: return "grabbed";
+    case EventType::Released: return "released";
+    case EventType::GestureChanged: return "gesture_changed";
+  }
+  return "?";
+}
+
+Result<Scene> parseScene(std::string_view text) {
+  const nlohmann::json doc = nlohmann::json::parse(text.begin(), text.end(), nullptr, false);
+  if (doc.is_discarded()) return makeError(ErrorCode::InvalidArgument, "scene: not valid JSON");
+  if (!doc.is_object() || !doc.contains("objects") || !doc["objects"].is_array())
+    return makeError(ErrorCode::InvalidArgument, "scene: expected {\"objects\": [...]}");
+  Scene scene;
+  if (doc.contains("gravity")) {
+    if (!doc["gravity"].is_boolean()) return makeError(ErrorCode::InvalidArgument, "scene: \"gravity\" is true/false");
+    scene.gravity = doc["gravity"].get<bool>();
+  }
+  for (std::size_t i = 0; i < doc["objects"].size(); ++i) {
+    const auto& j = doc["objects"][i];
+    std::string where = "scene object " + std::to_string(i);
+    if (!j.is_object()) return makeError(ErrorCode::InvalidArgument, where + ": not an object");
+    SceneObject o;
+    o.id = j.contains("id") && j["id"].is_string() ? j["id"].get<std::string>() : "object" + std::to_string(i);
+    where += " ('" + o.id + "')";
+    for (const auto& other : scene.objects)
+      if (other.id == o.id) return makeError(ErrorCode::InvalidArgument, where + ": the id is used twice");
+    auto shape = shapeFrom(j.value("shape", nlohmann::json()), where);
+    if (!shape) return std::move(shape).error();
+    o.shape = std::move(*shape);
+    auto pos = vec3(j.value("position_m", nlohmann::json()), where + " position_m");
+    if (!pos) return std::move(pos).error();
+    o.position_m = *pos;
+    if (j.contains("orientation")) {
+      const auto& q = j["orientation"];
+      if (!q.is_array() || q.size() != 4 || !std::all_of(q.begin(), q.end(), [](const auto& x) { return x.is_number(); }))
+        return makeError(ErrorCode::InvalidArgument, where + ": \"orientation\" is [w, x, y, z]");
+      o.q_world_object = Quat(q[0].get<double>(), q[1].get<double>(), q[2].get<double>(), q[3].get<double>());
+    }
+    if (j.contains("tags")) {
+      if (!j["tags"].is_array()) return makeError(ErrorCode::InvalidArgument, where + ": \"tags\" is a list of strings");
+      for (const auto& t : j["tags"]) {
+        if (!t.is_string()) return makeError(ErrorCode::InvalidArgument, where + ": \"tags\" is a list of strings");
+        o.tags.push_back(t.get<std::string>());
+      }
+    }
+    scene.objects.push_back(std::move(o));
+  }
+  return scene;
+}
+
+}  // namespace imucap::interact
