@@ -1,0 +1,60 @@
+# imucap::fusion: calibration, orientation filters, offline re-solve. Uses only imucap::core; no I/O, no threads.
+imucap_add_library(fusion
+  SOURCES
+    src/metric.cpp
+    src/paper_filter.cpp
+    src/orientation_filter.cpp
+    src/offline_solver.cpp
+    src/batch.cpp
+    src/calibration.cpp
+    src/calibration_fit.cpp
+    src/mag_disturbance.cpp
+  PUBLIC_DEPS imucap::core)
+# The per-sample paths call sqrt; the filters never read errno, so let the compiler inline it without the errno
+# branch.
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(imucap_fusion PRIVATE -fno-math-errno)
+endif()
+
+# imucap::fusion_eval: reading BROAD trials (HDF5) and scoring the filters on them (the I/O stays out of fusion).
+# FindHDF5 probes its C wrapper with a C compile, so the C language must be on.
+enable_language(C)
+find_package(HDF5 COMPONENTS C)
+if(HDF5_FOUND)
+  add_library(imucap_fusion_eval STATIC eval/src/broad_reader.cpp)
+  add_library(imucap::fusion_eval ALIAS imucap_fusion_eval)
+  target_include_directories(imucap_fusion_eval PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/eval/include)
+  target_include_directories(imucap_fusion_eval SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
+  target_link_libraries(imucap_fusion_eval PUBLIC imucap::fusion PRIVATE ${HDF5_C_LIBRARIES} imucap::build_flags)
+  target_compile_definitions(imucap_fusion_eval PRIVATE ${HDF5_DEFINITIONS})
+
+  # Development tools, usable before the imucap command line builds: the evaluation table with parameter
+  # overrides, a per-interval trace of the main filter, and an error-over-time view of any filter.
+  add_executable(fusion_broad_eval tools/broad_eval_main.cpp)
+  target_link_libraries(fusion_broad_eval PRIVATE imucap::fusion_eval imucap::build_flags)
+  add_executable(fusion_broad_debug tools/broad_debug_main.cpp)
+  target_link_libraries(fusion_broad_debug PRIVATE imucap::fusion_eval imucap::build_flags)
+  add_executable(fusion_peek tools/peek_main.cpp)
+  target_link_libraries(fusion_peek PRIVATE imucap::fusion_eval imucap::build_flags)
+else()
+  message(STATUS "imucap: HDF5 not found, the BROAD evaluation (imucap::fusion_eval) is not built")
+endif()
+
+set(fusion_test_sources
+  tests/metric_test.cpp
+  tests/fast_math_test.cpp
+  tests/filter_test.cpp
+  tests/calibration_test.cpp)
+set(fusion_test_deps imucap::fusion)
+if(TARGET imucap::fusion_eval)
+  list(APPEND fusion_test_sources tests/broad_test.cpp)
+  list(APPEND fusion_test_deps imucap::fusion_eval)
+endif()
+imucap_add_test(fusion_tests SOURCES ${fusion_test_sources} DEPS ${fusion_test_deps})
+if(TARGET fusion_tests AND TARGET imucap::fusion_eval)
+  target_compile_definitions(fusion_tests PRIVATE IMUCAP_BROAD_DIR="${CMAKE_SOURCE_DIR}/../shared/data/broad")
+endif()
+
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/fusion_bench.cpp)
+  imucap_add_benchmark(fusion_bench SOURCES bench/fusion_bench.cpp DEPS imucap::fusion)
+endif()
