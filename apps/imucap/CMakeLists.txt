@@ -1,0 +1,30 @@
+# The command line needs the host link and the simulator; it joins the build once both exist.
+if(NOT TARGET imucap::link OR NOT TARGET imucap::sim OR NOT EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_sim.cpp
+   OR NOT EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_link.cpp)
+  return()
+endif()
+find_package(CLI11 REQUIRED)
+
+add_executable(imucap_cli
+  main.cpp
+  cmd_sim.cpp
+  cmd_link.cpp
+  cmd_demo.cpp
+  live_status.cpp
+  cmd_fusion.cpp
+  cmd_interact.cpp)
+set_target_properties(imucap_cli PROPERTIES OUTPUT_NAME imucap)
+# g++ 12 -O2 reports -Wnull-dereference inside CLI11's CLI::detail::split once it is inlined into main.cpp (a false
+# positive in a system header that the diagnostic pragmas cannot reach).
+set_source_files_properties(main.cpp PROPERTIES COMPILE_OPTIONS -Wno-null-dereference)
+target_link_libraries(imucap_cli PRIVATE imucap::link imucap::sim CLI11::CLI11 nlohmann_json::nlohmann_json
+  imucap::build_flags)
+target_link_libraries(imucap_cli PRIVATE imucap::fusion_eval)
+target_link_libraries(imucap_cli PRIVATE imucap::interact)
+
+# Two-process tests: the built binary as the suit (imucap sim) and as the host (imucap run, discover).
+imucap_add_test(cli_tests SOURCES tests/cli_link_test.cpp DEPS nlohmann_json::nlohmann_json LABELS cli)
+if(TARGET cli_tests)
+  target_compile_definitions(cli_tests PRIVATE IMUCAP_CLI_PATH="$<TARGET_FILE:imucap_cli>")
+  add_dependencies(cli_tests imucap_cli)
+endif()

@@ -1,0 +1,50 @@
+#pragma once
+// What every imucap command gets: the logger, the clock and the stop request (Ctrl-C, SIGTERM).
+
+#include "imucap/core/log.hpp"
+#include "imucap/core/time.hpp"
+
+#include <CLI/CLI.hpp>
+
+#include <atomic>
+#include <chrono>
+#include <functional>
+#include <thread>
+
+namespace imucap::app {
+
+struct AppContext {
+  StderrSink sink;
+  LogLevel log_level = LogLevel::Info;
+  SteadyClock clock;
+  std::atomic<bool> stop_requested{false};
+  /// The selected command's work, set by its CLI11 callback; returns the process exit code.
+  std::function<int()> action;
+
+  Logger logger(std::string component) { return Logger(&sink, std::move(component), log_level); }
+
+  /// Sleeps up to `d`, returning early (false) when a stop was requested.
+  bool sleepFor(Duration d) {
+    const auto end = clock.now() + d;
+    while (!stop_requested.load()) {
+      const auto now = clock.now();
+      if (now >= end) return true;
+      std::this_thread::sleep_for(std::min<Duration>(end - now, std::chrono::milliseconds(50)));
+    }
+    return false;
+  }
+};
+
+/// Exit codes: 0 success, 1 the work failed (no suit, lost data...), 2 wrong usage.
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitFailure = 1;
+inline constexpr int kExitUsage = 2;
+
+// One registration function per command family; each adds its subcommands to `app`.
+void addSimCommand(CLI::App& app, AppContext& ctx);
+void addLinkCommands(CLI::App& app, AppContext& ctx);  // discover, run
+void addDemoCommand(CLI::App& app, AppContext& ctx);
+void addInteractCommands(CLI::App& app, AppContext& ctx);  // gesture train/classify, eval gestures
+void addFusionCommands(CLI::App& app, AppContext& ctx);  // eval broad, fusion
+
+}  // namespace imucap::app

@@ -1,0 +1,129 @@
+// Two processes: `imucap sim` as the suit and `imucap run` / `imucap discover` as the host, over loopback.
+
+#include "child_process.hpp"
+
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <nlohmann/json.hpp>
+#include <sys/socket.h>
+
+#include <string>
+
+namespace imucap {
+namespace {
+
+using namespace std::chrono_literals;
+using testing::ChildProcess;
+
+constexpr const char* kImucap = IMUCAP_CLI_PATH;
+
+/// A UDP port free right now on 127.0.0.1 (bound to port 0, read back, released).
+std::uint16_t freeUdpPort() {
+  const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
+  sockaddr_in address{};
+  address.sin_family = AF_INET;
+  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  address.sin_port = 0;
+  ::bind(fd, reinterpret_cast<sockaddr*>(&address), sizeof address);
+  socklen_t length = sizeof address;
+  ::getsockname(fd, reinterpret_cast<sockaddr*>(&address), &length);
+  ::close(fd);
+  return ntohs(address.sin_port);
+}
+
+class Cli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = std::filesystem::temp_directory_path() /
+           ("imucap_cli_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    std::filesystem::create_directories(dir_);
+    port_ = freeUdpPort();
+  }
+  void TearDown() override {
+    std::error_code ec;
+    std::filesystem::remove_all(dir_, ec);
+  }
+  std::unique_ptr<ChildProcess> startSim(const std::string& device_id = "0x1A2B3C4D") {
+    return std::make_unique<ChildProcess>(
+        kImucap,
+        std::vector<std::string>{"sim", "--rate", "1000", "--no-broadcast", "--discovery-port",
+                                 std::to_string(port_), "--id", device_id, "--no-flash"},
+        dir_, "sim");
+  }
+
+  std::filesystem::path dir_;
+  std::uint16_t port_ = 0;
+};
+
+TEST_F(Cli, RunStreamsFromTheSimulatorInAnotherProcess) {
+  auto sim = startSim();
+  ASSERT_TRUE(sim->started());
+  ChildProcess run(kImucap,
+                   {"run", "--device", "auto", "--duration", "3", "--json", "--discovery-port", std::to_string(port_)},
+                   dir_, "run");
+  ASSERT_TRUE(run.started());
+  const auto code = run.wait(20s);
+  sim->terminate();
+  ASSERT_TRUE(code) << "imucap run did not end";
+  ASSERT_EQ(*code, 0) << run.err() << "\nsim:\n" << sim->err();
+
+  const auto json = nlohmann::json::parse(run.out(), nullptr, false);
+  ASSERT_FALSE(json.is_discarded()) << run.out();
+  ASSERT_TRUE(json.is_object());
+  EXPECT_EQ(json.at("nodes_ok").get<int>(), 47);
+  EXPECT_EQ(json.at("frames_lost").get<std::uint64_t>(), 0u);
+  EXPECT_EQ(json.at("device_id").get<std::uint64_t>(), 0x1A2B3C4Du);
+  EXPECT_EQ(json.at("sample_rate_hz").get<int>(), 1000);
+  EXPECT_NEAR(json.at("rate_hz").get<double>(), 1000.0, 100.0);
+  EXPECT_GT(json.at("frames_received").get<std::uint64_t>(), 2000u);
+  for (const char* key : {"duplicates", "reordered", "late", "crc_errors", "wrong_session", "bad_version", "malformed",
+                          "reconnects"}) {
+    EXPECT_EQ(json.at(key).get<std::uint64_t>(), 0u) << key;
+  }
+  EXPECT_TRUE(json.contains("battery_percent"));
+  // Not a terminal: one plain status line per second on stderr.
+  EXPECT_NE(run.err().find("Streaming"), std::string::npos) << run.err();
+  EXPECT_EQ(run.err().find('\r'), std::string::npos);
+}
+
+TEST_F(Cli, DiscoverListsTheSimulatorAsJson) {
+  auto sim = startSim("4660");
+  ChildProcess discover(kImucap, {"discover", "--timeout", "1.5", "--json", "--discovery-port", std::to_string(port_)},
+                        dir_, "discover");
+  const auto code = discover.wait(10s);
+  sim->terminate();
+  ASSERT_TRUE(code);
+  ASSERT_EQ(*code, 0) << discover.err();
+  const auto json = nlohmann::json::parse(discover.out(), nullptr, false);
+  ASSERT_TRUE(json.is_array()) << discover.out();
+  ASSERT_EQ(json.size(), 1u);
+  EXPECT_EQ(json[0].at("device_id").get<std::uint64_t>(), 4660u);
+  EXPECT_EQ(json[0].at("device_id_hex").get<std::string>(), "0x1234");
+  EXPECT_EQ(json[0].at("nodes_fitted").get<int>(), 47);
+  EXPECT_EQ(json[0].at("state").get<std::string>(), "Idle");
+}
+
+TEST_F(Cli, NoSuitIsAFailureWithAMessageAndBadOptionsAreUsageErrors) {
+  ChildProcess none(kImucap,
+                    {"run", "--device", "0x42", "--duration", "1", "--find-timeout", "0.5", "--discovery-port",
+                     std::to_string(port_)},
+                    dir_, "none");
+  const auto code = none.wait(10s);
+  ASSERT_TRUE(code);
+  EXPECT_EQ(*code, 1);
+  EXPECT_NE(none.err().find("no suit heard"), std::string::npos) << none.err();
+
+  for (const std::vector<std::string>& args :
+       {std::vector<std::string>{"run", "--device", "suit-7"}, std::vector<std::string>{"run", "--rate", "0"},
+        std::vector<std::string>{"run", "--duration", "-1"}, std::vector<std::string>{"discover", "--timeout", "x"}}) {
+    ChildProcess bad(kImucap, args, dir_, "bad");
+    const auto bad_code = bad.wait(5s);
+    ASSERT_TRUE(bad_code);
+    EXPECT_EQ(*bad_code, 2) << args[0] << " " << args[1] << " " << args[2] << ": " << bad.err();
+  }
+}
+
+}  // namespace
+}  // namespace imucap
