@@ -177,8 +177,8 @@ int runSim(AppContext& ctx, const SimOptions& options) {
   sim::SuitParams params = toParams(options);
   auto body_motion = bodyMotionOf(options);
   if (!body_motion) {
-    std::fprintf(stderr, "imucap sim: --motion %s: %s\n", options.motion.c_str(),
-                 body_motion.error().message.c_str());
+    // The message names the file or the builtin motion.
+    std::fprintf(stderr, "imucap sim: %s\n", body_motion.error().message.c_str());
     return body_motion.error().code == ErrorCode::Io ? kExitFailure : kExitUsage;
   }
   params.motion_source = *body_motion;

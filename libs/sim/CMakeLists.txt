@@ -1,11 +1,14 @@
 # The simulated suit: the device side of the wire (sensor model, motion, flash, faults) over real sockets.
-if(NOT TARGET imucap::protocol)
+if(NOT TARGET imucap::protocol OR NOT TARGET imucap::body)
   return()
 endif()
 
 imucap_add_library(sim
   SOURCES
     src/motion.cpp
+    src/builtin_tracks.cpp
+    src/clip_track.cpp
+    src/body_motion.cpp
     src/sensor_model.cpp
     src/flash_store.cpp
     src/fault_injector.cpp
@@ -16,7 +19,7 @@ imucap_add_library(sim
     src/control_connection.cpp
     src/simulated_suit.cpp
     src/suit_requests.cpp
-  PUBLIC_DEPS imucap::protocol imucap::core
+  PUBLIC_DEPS imucap::protocol imucap::body imucap::core
   PRIVATE_DEPS nlohmann_json::nlohmann_json Threads::Threads)
 # Asio is header-only and standalone (Debian libasio-dev).
 target_compile_definitions(imucap_sim PUBLIC ASIO_STANDALONE ASIO_NO_DEPRECATED)
@@ -30,11 +33,13 @@ endif()
 imucap_add_test(sim_tests
   SOURCES
     tests/sensor_model_test.cpp
+    tests/body_motion_test.cpp
     tests/flash_store_test.cpp
     tests/fault_injector_test.cpp
     tests/test_host.cpp
     tests/suit_session_test.cpp
     tests/suit_faults_test.cpp
+    tests/suit_body_motion_test.cpp
   DEPS imucap::sim
   LABELS sim
   TIMEOUT 60)
@@ -42,6 +47,7 @@ if(TARGET sim_tests)
   # The unit tests reach the suit's internal pieces (flash store, fault injector, status model, Asio wrapper).
   target_include_directories(sim_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
   target_link_libraries(sim_tests PRIVATE nlohmann_json::nlohmann_json)
+  target_compile_definitions(sim_tests PRIVATE IMUCAP_MOTION_DATA_DIR="${CMAKE_SOURCE_DIR}/../shared/data/motion")
   if(IMUCAP_SANITIZE MATCHES "thread" AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
     target_compile_options(sim_tests PRIVATE -Wno-tsan)  # the test host uses Asio too (see above)
   endif()

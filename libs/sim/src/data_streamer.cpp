@@ -11,7 +11,8 @@ Duration periodOf(unsigned rate_hz) {
   return std::chrono::duration_cast<Duration>(std::chrono::nanoseconds(1'000'000'000LL / rate_hz));
 }
 
-std::unique_ptr<MotionSource> makeMotion(const SuitParams& params) {
+std::shared_ptr<const MotionSource> makeMotion(const SuitParams& params) {
+  if (params.motion_source) return params.motion_source;
   SimpleMotionParams motion;
   motion.rotate = params.motion == MotionKind::SlowRotation;
   motion.seed = params.seed;
@@ -141,6 +142,7 @@ void DataStreamer::emitFrame(SteadyTime instant) {
   frame_.presence_mask = present;
   frame_.mag_new_mask = 0;
   const double odr_hz = static_cast<double>(rate_hz_);
+  motion_->sampleAll(t_s, kinematics_);
   for (std::size_t c = 0; c < protocol::kChannelCount; ++c) {
     const std::uint64_t bit = std::uint64_t{1} << c;
     if ((present & bit) == 0) {
@@ -149,7 +151,7 @@ void DataStreamer::emitFrame(SteadyTime instant) {
     }
     // A channel's first frame always carries a measured magnetometer value.
     const bool new_mag = mag_instant || (has_mag_mask_ & bit) == 0;
-    const SensorReading reading = sensors_[c].read(motion_->kinematics(c, t_s), field_world_uT_, t_s, odr_hz, new_mag);
+    const SensorReading reading = sensors_[c].read(kinematics_[c], field_world_uT_, t_s, odr_hz, new_mag);
     frame_.nodes[c] = reading.sample;
     if (new_mag) {
       frame_.mag_new_mask |= bit;

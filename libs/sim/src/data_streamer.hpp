@@ -68,7 +68,8 @@ class DataStreamer {
   Logger log_;
   SteadyTime boot_;
 
-  std::unique_ptr<MotionSource> motion_;
+  std::shared_ptr<const MotionSource> motion_;
+  std::array<SensorKinematics, protocol::kChannelCount> kinematics_{};
   std::vector<Icm20948Model> sensors_;
   Vec3 field_world_uT_;
   FaultInjector faults_;

@@ -7,7 +7,7 @@
 
 namespace imucap::sim {
 
-enum class RngStream : std::uint32_t { Motion = 1, Sensor = 2, Faults = 3, Status = 4 };
+enum class RngStream : std::uint32_t { Motion = 1, Sensor = 2, Faults = 3, Status = 4, Mounting = 5 };
 
 inline std::mt19937_64 makeRng(std::uint64_t seed, RngStream stream, std::uint64_t channel = 0) {
   std::seed_seq seq{static_cast<std::uint32_t>(seed), static_cast<std::uint32_t>(seed >> 32),

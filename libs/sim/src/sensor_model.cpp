@@ -17,6 +17,12 @@ Vec3 earthField_uT(const EarthFieldParams& params) {
   return {horizontal * std::sin(decl), horizontal * std::cos(decl), -params.total_uT * std::sin(dip)};
 }
 
+Vec3 specificForce_sensor_m_s2(const SensorKinematics& truth) {
+  // The accelerometer feels the acceleration minus gravity; gravity points down, so at rest it reads +g up.
+  const Vec3 specific_force_world = truth.linear_acceleration_world_m_s2 + Vec3(0.0, 0.0, kModelGravity_m_s2);
+  return truth.q_world_sensor.inverse() * specific_force_world;
+}
+
 std::int16_t quantise(double value, double lsb_per_unit, std::int16_t min_lsb, std::int16_t max_lsb,
                       bool& saturated) noexcept {
   const double lsb = std::round(value * lsb_per_unit);
@@ -54,10 +60,7 @@ SensorReading Icm20948Model::read(const SensorKinematics& truth, const Vec3& fie
   const Quat q_sensor_world = truth.q_world_sensor.inverse();
   const double bandwidth_hz = std::max(odr_hz, 1.0) / 2.0;
 
-  // Specific force: what the accelerometer feels is the acceleration minus gravity; gravity points down, so at
-  // rest the reading is +g along world up.
-  const Vec3 specific_force_world = truth.linear_acceleration_world_m_s2 + Vec3(0.0, 0.0, kModelGravity_m_s2);
-  const Vec3 acc_g = q_sensor_world * specific_force_world / kModelGravity_m_s2;
+  const Vec3 acc_g = specificForce_sensor_m_s2(truth) / kModelGravity_m_s2;
   const double acc_sigma_g = params_.acc_noise_density_ug_rtHz * 1e-6 * std::sqrt(bandwidth_hz);
   const double acc_lsb_per_g = protocol::accLsbPerG(params_.ranges.acc_fsr_g);
 

@@ -6,6 +6,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <span>
 #include <vector>
 
 namespace imucap::sim {
@@ -22,6 +23,11 @@ class MotionSource {
   virtual ~MotionSource() = default;
   /// The kinematics of hardware channel `channel` (0..46) at `t_s` seconds of device time.
   virtual SensorKinematics kinematics(std::size_t channel, double t_s) const = 0;
+  /// Channels 0..out.size()-1 at once. A source whose channels share work (one body pose for all sensors)
+  /// overrides it; the default calls kinematics() per channel.
+  virtual void sampleAll(double t_s, std::span<SensorKinematics> out) const {
+    for (std::size_t c = 0; c < out.size(); ++c) out[c] = kinematics(c, t_s);
+  }
 };
 
 struct SimpleMotionParams {

@@ -49,6 +49,10 @@ struct Icm20948Params {
 /// Standard gravity as the model uses it.
 inline constexpr double kModelGravity_m_s2 = 9.81;
 
+/// What an ideal accelerometer feels: the specific force a - g in the sensor frame, with g = (0, 0, -9.81) ENU,
+/// so a sensor at rest reads +9.81 m/s^2 along world up.
+Vec3 specificForce_sensor_m_s2(const SensorKinematics& truth);
+
 struct SensorReading {
   protocol::NodeSample sample;
   bool saturated = false;  ///< an accelerometer, gyroscope or magnetometer axis sat at its limit

@@ -6,6 +6,7 @@
 #include "imucap/core/log.hpp"
 #include "imucap/core/result.hpp"
 #include "imucap/protocol/messages.hpp"
+#include "imucap/sim/motion.hpp"
 
 #include <cstdint>
 #include <filesystem>
@@ -58,6 +59,9 @@ struct SuitParams {
   /// The calibration store ("flash"). Empty: kept in memory only.
   std::filesystem::path flash_file;
   MotionKind motion = MotionKind::SlowRotation;
+  /// When set, drives every channel instead of `motion` (e.g. a BodyMotion); shared read-only with the suit's
+  /// thread, so its kinematics() must be safe to call from there (BodyMotion's const methods are).
+  std::shared_ptr<const MotionSource> motion_source;
   std::uint64_t seed = 1;
   FaultParams faults;
 

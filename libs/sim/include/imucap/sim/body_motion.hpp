@@ -1,0 +1,159 @@
+#pragma once
+// Body-driven motion: every sensor of the suit rides on a segment of a moving skeleton, so the raw data come from
+// one ground-truth body motion (a retargeted BVH clip or a builtin procedural motion) instead of independent
+// per-sensor rotations. docs/sim.md gives the frames and formulas.
+//
+// Frames: world ENU (x east, y north, z up, metres); segment frames as in libs/body (they coincide with the body
+// frame x forward, y left, z up in the T-pose); each sensor's frame is fixed on its segment by q_segment_sensor.
+
+#include "imucap/body/kinematics.hpp"
+#include "imucap/body/profile.hpp"
+#include "imucap/body/sensor_map.hpp"
+#include "imucap/body/skeleton.hpp"
+#include "imucap/body/topology.hpp"
+#include "imucap/core/math.hpp"
+#include "imucap/core/result.hpp"
+#include "imucap/sim/motion.hpp"
+#include "imucap/sim/sensor_model.hpp"
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace imucap::sim {
+
+/// One instant of a body motion.
+struct BodyPose {
+  body::SegmentOrientations q_world_segment{};  ///< every node's q_world_segment
+  Vec3 root_m = Vec3::Zero();                   ///< the pelvis joint (hip-joint centre), world, metres
+};
+
+/// Ground-truth motion of the whole body over time. pose(t) must be defined for every t (looping as it likes)
+/// and twice differentiable in t: the sensors' rates and accelerations are taken from it by differences.
+class BodyTrack {
+ public:
+  virtual ~BodyTrack() = default;
+  virtual BodyPose pose(double t_s) const = 0;
+  /// The nodes the track moves itself; the others' fingers (phalanges) get the procedural finger cycle.
+  virtual body::NodeMask driven() const = 0;
+};
+
+/// The procedural finger motion: every finger of both hands flexes open -> fist -> open, smoothly
+/// (angle = max * (1 - cos(2 pi t / period)) / 2). Flexion is a turn about the phalanx's x axis relative to its
+/// parent (negative for the left hand, positive for the right, docs/body.md); the thumb curls about its y axis.
+struct FingerCycleParams {
+  double period_s = 4.0;               ///< one open -> fist -> open cycle, seconds
+  double right_hand_delay_s = 1.0;     ///< the right hand runs this much behind the left
+  std::array<double, 3> finger_max_deg{70.0, 90.0, 60.0};  ///< index..little: proximal, middle, distal joint
+  std::array<double, 3> thumb_max_deg{20.0, 40.0, 50.0};   ///< thumb: metacarpal, proximal, distal joint
+};
+
+/// How each sensor sits on its segment, drawn per node from the seed.
+struct MountingParams {
+  double min_angle_deg = 3.0;    ///< q_segment_sensor is a turn about a uniform random axis by an angle drawn
+  double max_angle_deg = 25.0;   ///< uniformly in [min, max] degrees away from nominal (axes parallel)
+  double along_min = 0.3;        ///< the sensor sits this fraction of the way along the bone...
+  double along_max = 0.6;
+  double body_surface_m = 0.04;  ///< ...and this far off the bone axis (body segments), metres
+  double glove_surface_m = 0.008;  ///< ...or this far (hand and phalanges), metres
+};
+
+struct BodyMotionParams {
+  double height_m = 1.75;                    ///< the performer, when `profile` is not given
+  std::optional<body::BodyProfile> profile;  ///< measured segment lengths (overrides height_m)
+  body::SensorMap sensor_map = body::SensorMap::defaultMap();  ///< hardware channel -> node
+  MountingParams mounting;
+  FingerCycleParams fingers;
+  EarthFieldParams earth_field;              ///< for the truth's field_sensor_uT
+  std::uint64_t seed = 1;                    ///< mountings
+  /// Half width of the central differences for angular velocity and acceleration, seconds.
+  double difference_step_s = 0.004;
+  /// Clips: knot spacing of the cubic B-spline through the clip (it smooths the clip's frame-to-frame jitter,
+  /// which a second difference would blow up), seconds.
+  double clip_knot_spacing_s = 1.0 / 30.0;
+  /// Clips: the end pose blends into the start pose over this long before the clip starts again, seconds.
+  double clip_loop_blend_s = 0.5;
+  /// The heading the motion faces at the start (counter-clockwise from east, radians; pi/2 = north).
+  double forward_heading_rad = 0.5 * kPi;
+};
+
+/// Where sensor c sits.
+struct SensorMounting {
+  body::NodeId node = body::NodeId::Pelvis;
+  Quat q_segment_sensor;                     ///< sensor frame -> segment frame
+  Vec3 offset_segment_m = Vec3::Zero();      ///< from the node's joint, segment frame, metres
+};
+
+/// The true state of one sensor.
+struct SensorTruth {
+  std::optional<body::NodeId> node;             ///< empty: the channel carries no node (the values are zero)
+  Quat q_world_sensor;
+  Vec3 angular_velocity_sensor_rad_s = Vec3::Zero();
+  Vec3 specific_force_sensor_m_s2 = Vec3::Zero();  ///< a - g in the sensor frame (reads +g up at rest)
+  Vec3 field_sensor_uT = Vec3::Zero();          ///< the Earth's field in the sensor frame
+  Vec3 position_m = Vec3::Zero();               ///< world
+};
+
+/// Ground truth of the whole suit at one instant.
+struct BodyTruth {
+  double t_s = 0.0;
+  body::SegmentOrientations q_world_segment{};
+  body::JointPositions joints;
+  std::array<SensorTruth, body::kChannelCount> sensors{};  ///< by hardware channel
+};
+
+/// The builtin motions: "tpose" (still T-pose, fingers straight), "idle" (standing with arms down, gentle sway,
+/// arm swing, head turns; finger cycle), "spin" (the T-pose turning on the spot about the vertical through the
+/// pelvis joint at 90 deg/s, fingers straight; every sensor moves on a horizontal circle).
+std::vector<std::string_view> builtinMotionNames();
+/// The spin rate of "spin", rad/s (counter-clockwise seen from above).
+inline constexpr double kSpinRate_rad_s = 0.5 * kPi;
+
+class BodyMotion final : public MotionSource {
+ public:
+  /// "builtin:NAME" or the path of a BVH file (read, parsed and retargeted; errors name the file).
+  static Result<BodyMotion> fromSpec(std::string_view spec, const BodyMotionParams& params);
+  static Result<BodyMotion> builtin(std::string_view name, const BodyMotionParams& params);
+  /// A BVH clip (any skeleton; retargeted onto the profile, smoothed by a B-spline, looping).
+  static Result<BodyMotion> fromBvhText(std::string_view text, const BodyMotionParams& params);
+  /// Any track (tests, other procedural motions).
+  static Result<BodyMotion> fromTrack(std::shared_ptr<const BodyTrack> track, const BodyMotionParams& params);
+
+  SensorKinematics kinematics(std::size_t channel, double t_s) const override;
+  void sampleAll(double t_s, std::span<SensorKinematics> out) const override;
+
+  /// Everything true at t_s: segment orientations (fingers included), joint positions, every sensor.
+  BodyTruth truth(double t_s) const;
+
+  /// The mounting of a channel; empty when the sensor map gives the channel no node.
+  const std::optional<SensorMounting>& mounting(std::size_t channel) const { return mountings_[channel]; }
+  const body::Skeleton& skeleton() const { return *skeleton_; }
+  const BodyMotionParams& params() const { return params_; }
+
+ private:
+  struct Instant {
+    body::SegmentOrientations q_world_segment;
+    body::JointPositions joints;
+  };
+  BodyMotion(std::shared_ptr<const BodyTrack> track, std::shared_ptr<const body::Skeleton> skeleton,
+             const BodyMotionParams& params);
+  Instant evaluate(double t_s) const;
+  Vec3 sensorPosition(const Instant& at, const SensorMounting& m) const;
+  SensorKinematics sensorKinematics(const Instant& before, const Instant& now, const Instant& after,
+                                    const SensorMounting& m) const;
+  SensorTruth sensorTruth(const Instant& before, const Instant& now, const Instant& after,
+                          const SensorMounting& m) const;
+
+  std::shared_ptr<const BodyTrack> track_;
+  std::shared_ptr<const body::Skeleton> skeleton_;
+  BodyMotionParams params_;
+  std::array<std::optional<SensorMounting>, body::kChannelCount> mountings_{};
+  Vec3 field_world_uT_ = Vec3::Zero();
+};
+
+}  // namespace imucap::sim
