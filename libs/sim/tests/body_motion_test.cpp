@@ -79,9 +79,9 @@ TEST(BodyMotion, GyroscopeIntegratesBackToTheTrueOrientationOnTheWalkClip) {
   if (!std::filesystem::exists(cmuWalk())) GTEST_SKIP() << "no " << cmuWalk();
   auto motion = BodyMotion::fromSpec(cmuWalk().string(), BodyMotionParams{});
   ASSERT_TRUE(motion) << motion.error().describe();
-  // 4 s of forward jumps with landings, then 3 s across the loop seam (the end pose blends into the start).
-  EXPECT_LT(worstGyroIntegrationError_deg(*motion, 5.0, 4.0, 400.0), 0.2);
-  EXPECT_LT(worstGyroIntegrationError_deg(*motion, 20.5, 3.0, 400.0), 0.2);
+  // 4 s of forward jumps with landings, then 2 s across the loop seam (the end pose blends into the start).
+  EXPECT_LT(worstGyroIntegrationError_deg(*motion, 5.0, 4.0, 200.0), 0.2);
+  EXPECT_LT(worstGyroIntegrationError_deg(*motion, 22.0, 2.0, 200.0), 0.2);
 }
 
 TEST(BodyMotion, AtRestInTheTPoseEverySensorFeelsGravityUp) {
@@ -193,19 +193,20 @@ TEST(BodyMotion, TheWalkClipLoopsWithoutJumps) {
   ASSERT_TRUE(motion) << motion.error().describe();
   // Around the seam (without its rest frame 0 the clip lasts 22.92 s, then blends back for 0.5 s and starts
   // again), sampled at 200 Hz. Inside the clip the landings of its jumps reach up to about 9 g at the feet.
-  std::array<SensorKinematics, kChannels> k{};
   double peak_acc = 0.0;
   double peak_rate = 0.0;
   double peak_step = 0.0;
   Vec3 last_pelvis = motion->truth(22.7).joints.joint_m[0];
   for (int i = 1; i <= 260; ++i) {
     const double t = 22.7 + 0.005 * i;
-    motion->sampleAll(t, k);
-    for (const auto& s : k) {
-      peak_acc = std::max(peak_acc, s.linear_acceleration_world_m_s2.norm());
+    const BodyTruth truth = motion->truth(t);
+    for (const auto& s : truth.sensors) {
+      // a = q_world_sensor * f + g
+      const Vec3 a = s.q_world_sensor * s.specific_force_sensor_m_s2 - Vec3(0.0, 0.0, kModelGravity_m_s2);
+      peak_acc = std::max(peak_acc, a.norm());
       peak_rate = std::max(peak_rate, s.angular_velocity_sensor_rad_s.norm());
     }
-    const Vec3 pelvis = motion->truth(t).joints.joint_m[0];
+    const Vec3 pelvis = truth.joints.joint_m[0];
     peak_step = std::max(peak_step, (pelvis - last_pelvis).norm());
     last_pelvis = pelvis;
   }
