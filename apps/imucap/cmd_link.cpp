@@ -12,7 +12,6 @@
 #include <cstdio>
 #include <memory>
 #include <string>
-#include <unistd.h>
 
 namespace imucap::app {
 namespace {
@@ -34,10 +33,6 @@ struct RunOptions {
   std::string bind_address = "0.0.0.0";
   bool no_reconnect = false;
 };
-
-std::string firmwareText(const protocol::FirmwareVersion& f) {
-  return fmt::format("{}.{}.{}", f.major, f.minor, f.patch);
-}
 
 std::string ratesText(const std::vector<std::uint16_t>& rates) {
   std::string text;

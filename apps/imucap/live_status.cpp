@@ -14,10 +14,6 @@ double lossPercent(const link::LinkCounters& c) {
   return total > 0.0 ? 100.0 * static_cast<double>(c.frames_lost) / total : 0.0;
 }
 
-std::string firmwareText(const protocol::FirmwareVersion& f) {
-  return fmt::format("{}.{}.{}", f.major, f.minor, f.patch);
-}
-
 std::string statusLine(const link::SuitLink& suit_link) {
   const link::LinkCounters c = suit_link.counters();
   const auto hw = suit_link.hardwareStatus();
@@ -32,6 +28,10 @@ std::string statusLine(const link::SuitLink& suit_link) {
 }
 
 }  // namespace
+
+std::string firmwareText(const protocol::FirmwareVersion& f) {
+  return fmt::format("{}.{}.{}", f.major, f.minor, f.patch);
+}
 
 StopOnSignal::StopOnSignal(AppContext& ctx, link::SuitLink& suit_link)
     : thread_([this, &ctx, &suit_link] {

@@ -7,6 +7,9 @@
 
 namespace imucap::app {
 
+/// "1.2.3"
+std::string firmwareText(const protocol::FirmwareVersion& f);
+
 struct LiveOptions {
   double duration_s = 0.0;  ///< 0: until Ctrl-C
   bool json = false;        ///< print the summary as one JSON object on stdout at the end

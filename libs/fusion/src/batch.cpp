@@ -25,6 +25,23 @@ std::string_view toString(FilterKind kind) {
   return "?";
 }
 
+namespace {
+
+/// Feeds every sample to a causal filter in order and appends each estimate.
+template <typename Filter>
+void runCausal(Filter& f, std::span<const ImuSample> samples, bool six_axis, std::vector<Quat>& out) {
+  for (const ImuSample& s : samples) {
+    if (six_axis) {
+      f.update6D(s.gyr_rad_s, s.acc_m_s2);
+    } else {
+      f.update(s);
+    }
+    out.push_back(f.orientation());
+  }
+}
+
+}  // namespace
+
 std::vector<Quat> estimateAll(std::span<const ImuSample> samples, double sample_rate_hz, FilterKind kind,
                               bool six_axis) {
   std::vector<Quat> out;
@@ -34,28 +51,14 @@ std::vector<Quat> estimateAll(std::span<const ImuSample> samples, double sample_
       PaperFilterParams p;
       p.sample_rate_hz = sample_rate_hz;
       PaperFilter f(p);
-      for (const ImuSample& s : samples) {
-        if (six_axis) {
-          f.update6D(s.gyr_rad_s, s.acc_m_s2);
-        } else {
-          f.update(s);
-        }
-        out.push_back(f.orientation());
-      }
+      runCausal(f, samples, six_axis, out);
       break;
     }
     case FilterKind::Main: {
       OrientationFilterParams p;
       p.sample_rate_hz = sample_rate_hz;
       OrientationFilter f(p);
-      for (const ImuSample& s : samples) {
-        if (six_axis) {
-          f.update6D(s.gyr_rad_s, s.acc_m_s2);
-        } else {
-          f.update(s);
-        }
-        out.push_back(f.orientation());
-      }
+      runCausal(f, samples, six_axis, out);
       break;
     }
     case FilterKind::Offline: {
