@@ -124,7 +124,7 @@ void score(const std::vector<ScoredFrame>& frames, bool remove_heading, SimEvalR
     std::optional<sim::HandGesture> held;
     for (const ScoredFrame& f : frames) {
       const auto& g = f.gesture_true[h];
-      if (!g || g->weight < 1.0) {
+      if (!g || !g->held()) {
         held.reset();
         continue;
       }

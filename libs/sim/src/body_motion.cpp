@@ -2,6 +2,7 @@
 
 #include "body_tracks.hpp"
 #include "seeded_rng.hpp"
+#include "track_math.hpp"
 
 #include "imucap/body/bvh.hpp"
 
@@ -182,10 +183,7 @@ std::optional<GestureState> BodyMotion::gestureOf(body::Side side, double t_s) c
   if (routine_) {
     // After the routine the motion's gestures fade in from the routine's flat hands.
     const double since_s = t_s - routine_->motionStart_s();
-    if (since_s < routine_->blend_s) {
-      const double w = std::clamp(since_s / routine_->blend_s, 0.0, 1.0);
-      state = GestureState{state->gesture, w * w * w * (w * (6.0 * w - 15.0) + 10.0), HandGesture::Flat};
-    }
+    if (since_s < routine_->blend_s) state->flat_share = 1.0 - smootherstep(since_s / routine_->blend_s);
   }
   return state;
 }
@@ -202,9 +200,7 @@ BodyMotion::Instant BodyMotion::evaluate(double t_s) const {
       cycle = true;
       continue;
     }
-    const HandShape shape = state->weight >= 1.0 ? shapes_.shape(side, state->gesture)
-                                                 : blend(shapes_.shape(side, state->from),
-                                                         shapes_.shape(side, state->gesture), state->weight);
+    const HandShape shape = shapeOf(shapes_, side, *state);
     const PhalanxTurns turns = phalanxTurns(*skeleton_, side, shape);
     for (std::size_t f = 0; f < body::kFingerCount; ++f) {
       for (std::size_t j = 0; j < body::kPhalanxCount; ++j) {

@@ -159,7 +159,7 @@ class SequenceTrack final : public BodyTrack {
     std::optional<GestureState> state = second_->gesture(side, t_second);
     if (state && t_second < blend_s_) {
       // The hands leave the routine's flat pose for the motion's gestures as the body fades in.
-      state = GestureState{state->gesture, smootherstep(t_second / blend_s_), HandGesture::Flat};
+      state->flat_share = 1.0 - smootherstep(t_second / blend_s_);
     }
     return state;
   }

@@ -294,10 +294,16 @@ GestureTimeline GestureTimeline::showcase() {
   return t;
 }
 
+HandShape shapeOf(const GestureShapes& shapes, Side side, const GestureState& state) {
+  HandShape shape = state.weight >= 1.0
+                        ? shapes.shape(side, state.gesture)
+                        : blend(shapes.shape(side, state.from), shapes.shape(side, state.gesture), state.weight);
+  if (state.flat_share > 0.0) shape = blend(shape, shapes.shape(side, HandGesture::Flat), state.flat_share);
+  return shape;
+}
+
 HandShape shapeAt(const GestureShapes& shapes, const GestureTimeline& timeline, Side side, double t_s) {
-  const GestureState s = timeline.state(side, t_s);
-  if (s.weight >= 1.0) return shapes.shape(side, s.gesture);
-  return blend(shapes.shape(side, s.from), shapes.shape(side, s.gesture), s.weight);
+  return shapeOf(shapes, side, timeline.state(side, t_s));
 }
 
 }  // namespace imucap::sim

@@ -68,7 +68,7 @@ void appendTruthLine(std::string& out, const FrameEvent& frame, const BodyTruth&
   for (std::size_t h = 0; h < 2; ++h) {
     fmt::format_to(it, "{}\"{}\":", h == 0 ? "" : ",", h == 0 ? "left" : "right");
     if (const auto& g = truth.gestures[h]) {
-      fmt::format_to(it, "{{\"name\":\"{}\",\"weight\":{:.3f}}}", nameOf(g->gesture), g->weight);
+      fmt::format_to(it, "{{\"name\":\"{}\",\"weight\":{:.3f}}}", nameOf(g->gesture), g->reached());
     } else {
       out += "null";
     }

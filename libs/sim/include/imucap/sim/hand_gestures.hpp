@@ -87,6 +87,13 @@ struct GestureState {
   HandGesture gesture = HandGesture::Relaxed;  ///< the shape held, or the one the hand moves towards
   double weight = 1.0;                         ///< 1: reached (holding); < 1: still moving towards it
   HandGesture from = HandGesture::Relaxed;     ///< the shape the hand moves away from (== gesture when holding)
+  /// Share of the flat calibration hand still mixed into the shape above, 0..1: > 0 while the motion after the
+  /// calibration routine fades in (the hand's own transitions go on underneath, so the shape never jumps).
+  double flat_share = 0.0;
+  /// The gesture is reached and shown on its own.
+  bool held() const { return weight >= 1.0 && flat_share <= 0.0; }
+  /// How far the hand has gone towards `gesture`, 0..1: weight, less the flat share.
+  double reached() const { return weight * (1.0 - flat_share); }
 };
 
 /// Gesture keys per hand, in increasing time. Before the first key the hand holds the first key's shape; after
@@ -104,6 +111,9 @@ struct GestureTimeline {
   /// of clips and of builtin:idle.
   static GestureTimeline showcase();
 };
+
+/// The shape a state shows: from -> gesture by weight, then blended towards the flat hand by flat_share.
+HandShape shapeOf(const GestureShapes& shapes, body::Side side, const GestureState& state);
 
 /// The timeline's shape of one hand at t_s.
 HandShape shapeAt(const GestureShapes& shapes, const GestureTimeline& timeline, body::Side side, double t_s);
