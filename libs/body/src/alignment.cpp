@@ -35,6 +35,22 @@ SwingTwist splitAboutVertical(const Quat& d) {
   return {heading, (d * twist.inverse()).angle()};
 }
 
+/// The circular mean of the voting sensors' headings.
+Result<double> circularMeanHeading(const std::array<SwingTwist, kNodeCount>& at_zero, const NodeMask& voters) {
+  double sx = 0.0;
+  double sy = 0.0;
+  for (std::size_t i = 0; i < kNodeCount; ++i) {
+    if (!voters.test(i)) continue;
+    sx += std::cos(at_zero[i].heading_rad);
+    sy += std::sin(at_zero[i].heading_rad);
+  }
+  if (std::hypot(sx, sy) < 1e-6 * static_cast<double>(voters.count())) {
+    return makeError(ErrorCode::InvalidArgument,
+                     "alignment: the heading sensors point in opposite directions; no forward direction");
+  }
+  return std::atan2(sy, sx);
+}
+
 }  // namespace
 
 Result<Quat> meanOrientation(std::span<const Quat> orientations) {
@@ -137,24 +153,31 @@ Result<Alignment> align(const StillPose& still, const AlignmentParams& params, c
   }
 
   double heading = params.forward_heading_rad;
-  if (params.heading_source == HeadingSource::PelvisAndChest) {
-    NodeMask sources;
-    for (const NodeId n : {NodeId::Pelvis, NodeId::Chest}) {
-      if (present.test(index(n))) sources.set(index(n));
+  if (params.heading_source != HeadingSource::Given) {
+    NodeMask sources = present;
+    if (params.heading_source == HeadingSource::PelvisAndChest) {
+      NodeMask trunk;
+      for (const NodeId n : {NodeId::Pelvis, NodeId::Chest}) {
+        if (present.test(index(n))) trunk.set(index(n));
+      }
+      if (trunk.any()) sources = trunk;  // gloves only, or legs only: every sensor votes
     }
-    if (sources.none()) sources = present;  // gloves only, or legs only: every sensor votes
-    double sx = 0.0;
-    double sy = 0.0;
-    for (std::size_t i = 0; i < kNodeCount; ++i) {
-      if (!sources.test(i)) continue;
-      sx += std::cos(at_zero[i].heading_rad);
-      sy += std::sin(at_zero[i].heading_rad);
+    auto mean = circularMeanHeading(at_zero, sources);
+    if (!mean) return mean.error();
+    heading = *mean;
+    if (params.heading_source == HeadingSource::AllSensors) {
+      NodeMask agreeing;
+      for (std::size_t i = 0; i < kNodeCount; ++i) {
+        if (sources.test(i) && std::abs(wrapAngle(at_zero[i].heading_rad - heading)) <= params.heading_outlier_rad) {
+          agreeing.set(i);
+        }
+      }
+      if (agreeing.any()) {
+        mean = circularMeanHeading(at_zero, agreeing);
+        if (!mean) return mean.error();
+        heading = *mean;
+      }
     }
-    if (std::hypot(sx, sy) < 1e-6 * static_cast<double>(sources.count())) {
-      return makeError(ErrorCode::InvalidArgument,
-                       "alignment: the heading sensors point in opposite directions; no forward direction");
-    }
-    heading = std::atan2(sy, sx);
   }
 
   Alignment out;

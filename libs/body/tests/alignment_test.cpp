@@ -96,6 +96,7 @@ TEST(Alignment, HeadingFromPelvisAndChestBringsAllSensorsToOneForward) {
   auto still = holdPose(RestPose::TPose, truth, rng).finish();
   ASSERT_TRUE(still);
   AlignmentParams params;
+  params.heading_source = HeadingSource::PelvisAndChest;
   params.max_heading_error_rad = degToRad(40.0);
   auto a = align(*still, params);
   ASSERT_TRUE(a) << a.error().describe();
@@ -118,13 +119,46 @@ TEST(Alignment, TrunkMountYawShiftsEverySensorAlike) {
   truth[index(NodeId::Chest)] = Quat::fromAxisAngle(Vec3::UnitZ(), degToRad(4.0)) * truth[index(NodeId::Chest)];
   auto still = holdPose(RestPose::TPose, truth, rng).finish();
   ASSERT_TRUE(still);
-  auto a = align(*still);
+  AlignmentParams params;
+  params.heading_source = HeadingSource::PelvisAndChest;
+  auto a = align(*still, params);
   ASSERT_TRUE(a) << a.error().describe();
   EXPECT_NEAR(radToDeg(wrapAngle(a->forward_heading_rad - kHeading)), 6.0, 0.1);
   const Quat common = *a->q_segment_sensor[0] * truth[0].inverse();
   for (std::size_t i = 0; i < kNodeCount; ++i) {
     EXPECT_LT(radToDeg((*a->q_segment_sensor[i] * truth[i].inverse()).angleTo(common)), 0.1);
   }
+}
+
+TEST(Alignment, EverySensorVotesForTheForwardHeadingByDefault) {
+  // Every strap sits turned by up to 15 deg about the vertical, the trunk's both by +12 deg: the trunk alone would
+  // put the body 12 deg off; the vote of all 47 sensors lands within a few degrees. Two sensors turned 60 deg
+  // (a strap on the wrong way) are left out of the vote instead of pulling it.
+  Rng rng(21);
+  auto truth = mounts(rng, 15.0, 15.0);
+  for (const NodeId n : {NodeId::Pelvis, NodeId::Chest}) {
+    truth[index(n)] = Quat::fromAxisAngle(Vec3::UnitZ(), degToRad(12.0)) * mounts(rng, 15.0, 0.0)[0];
+  }
+  for (const NodeId n : {NodeId::LeftThigh, NodeId::RightShank}) {
+    truth[index(n)] = Quat::fromAxisAngle(Vec3::UnitZ(), degToRad(60.0)) * truth[index(n)];
+  }
+  auto still = holdPose(RestPose::TPose, truth, rng).finish();
+  ASSERT_TRUE(still);
+  AlignmentParams params;
+  params.max_heading_error_rad = kPi;  // the two turned straps would be refused otherwise
+  auto all = align(*still, params);
+  ASSERT_TRUE(all) << all.error().describe();
+  params.heading_source = HeadingSource::PelvisAndChest;
+  auto trunk = align(*still, params);
+  ASSERT_TRUE(trunk) << trunk.error().describe();
+  EXPECT_NEAR(radToDeg(wrapAngle(trunk->forward_heading_rad - kHeading)), 12.0, 0.2);
+  EXPECT_LT(std::abs(radToDeg(wrapAngle(all->forward_heading_rad - kHeading))), 3.0);
+  // Without the second pass the two turned straps alone would move the mean by about 2.5 deg.
+  params.heading_source = HeadingSource::AllSensors;
+  params.heading_outlier_rad = kPi;
+  auto no_rejection = align(*still, params);
+  ASSERT_TRUE(no_rejection);
+  EXPECT_GT(std::abs(wrapAngle(no_rejection->forward_heading_rad - all->forward_heading_rad)), degToRad(1.5));
 }
 
 TEST(Alignment, WorksOnAPartialSuit) {

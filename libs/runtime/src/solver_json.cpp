@@ -47,7 +47,8 @@ constexpr EnumName kContacts[] = {{static_cast<int>(body::ContactPoint::LeftHeel
                                   {static_cast<int>(body::ContactPoint::LeftToe), "left_toe"},
                                   {static_cast<int>(body::ContactPoint::RightHeel), "right_heel"},
                                   {static_cast<int>(body::ContactPoint::RightToe), "right_toe"}};
-constexpr EnumName kHeadings[] = {{static_cast<int>(body::HeadingSource::PelvisAndChest), "pelvis_and_chest"},
+constexpr EnumName kHeadings[] = {{static_cast<int>(body::HeadingSource::AllSensors), "all_sensors"},
+                                  {static_cast<int>(body::HeadingSource::PelvisAndChest), "pelvis_and_chest"},
                                   {static_cast<int>(body::HeadingSource::Given), "given"}};
 
 template <typename E>

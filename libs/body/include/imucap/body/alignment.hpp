@@ -64,13 +64,16 @@ class StillPoseRecorder {
 };
 
 enum class HeadingSource : std::uint8_t {
+  /// The circular mean heading of every present sensor, again without those further than
+  /// AlignmentParams::heading_outlier_rad from the first mean: each strap's own turn averages out.
+  AllSensors,
   PelvisAndChest,  ///< the mean heading of the pelvis and chest (whichever have sensors; else all sensors)
   Given,           ///< AlignmentParams::forward_heading_rad
 };
 
 struct AlignmentParams {
   RestPose pose = RestPose::TPose;
-  HeadingSource heading_source = HeadingSource::PelvisAndChest;
+  HeadingSource heading_source = HeadingSource::AllSensors;
   double forward_heading_rad = 0.5 * kPi;  ///< for HeadingSource::Given; radians counter-clockwise from east
   /// How each sensor is nominally mounted on its segment (q_segment_sensor). Used only to find the heading and to
   /// check each sensor; the result measures the real mounting. Default: sensor axes parallel to segment axes.
@@ -80,6 +83,8 @@ struct AlignmentParams {
   double max_tilt_error_rad = degToRad(35.0);
   /// ... or whose implied heading is further than this from the body's forward heading (radians).
   double max_heading_error_rad = degToRad(45.0);
+  /// HeadingSource::AllSensors: sensors turned further than this from the first mean do not vote in the second.
+  double heading_outlier_rad = degToRad(20.0);
 };
 
 struct Alignment {
