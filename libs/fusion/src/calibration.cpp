@@ -9,8 +9,9 @@ namespace {
 
 constexpr std::size_t kHeaderSize = 8;
 constexpr std::size_t kCrcSize = 4;
-constexpr std::size_t kDoubleCount = 3 + 3 + 3 + 3 + 9 + 4;
-constexpr std::size_t kPayloadSize = 4 + 8 * kDoubleCount;
+constexpr std::size_t kDoubleCountV1 = 3 + 3 + 3 + 3 + 9 + 4;
+constexpr std::size_t kPayloadSizeV1 = 4 + 8 * kDoubleCountV1;
+constexpr std::size_t kPayloadSize = kPayloadSizeV1 + 8 * 9;  // version 2 appends the gyroscope matrix
 
 void putU16(std::vector<std::uint8_t>& out, std::uint16_t v) {
   out.push_back(static_cast<std::uint8_t>(v & 0xFFu));
@@ -55,7 +56,7 @@ class Reader {
 
 ImuSample SensorCalibration::apply(const ImuSample& raw) const {
   ImuSample s = raw;
-  s.gyr_rad_s = raw.gyr_rad_s - gyro_bias_rad_s;
+  s.gyr_rad_s = gyro_matrix * (raw.gyr_rad_s - gyro_bias_rad_s);
   s.acc_m_s2 = (raw.acc_m_s2 - acc_bias_m_s2).cwiseProduct(acc_scale);
   s.mag_uT = mag_matrix * (raw.mag_uT - mag_offset_uT);
   return s;
@@ -87,6 +88,9 @@ std::vector<std::uint8_t> encodeCalibration(const SensorCalibration& cal) {
   putF64(out, cal.mag_dip_rad);
   putF64(out, cal.mag_fit_residual);
   putF64(out, cal.mag_fit_coverage);
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) putF64(out, cal.gyro_matrix(r, c));
+  }
   putU32(out, crc32(out));
   return out;
 }
@@ -104,10 +108,13 @@ Result<SensorCalibration> decodeCalibration(std::span<const std::uint8_t> blob) 
   const std::uint16_t payload = header.u16();
   if (version == 0 || version > kCalibrationVersion) {
     return makeError(ErrorCode::Unsupported,
-                     "calibration blob version " + std::to_string(version) + " is not supported (this build reads 1)");
+                     "calibration blob version " + std::to_string(version) + " is not supported (this build reads " +
+                         std::to_string(kCalibrationVersion) + " and older)");
   }
-  if (payload != kPayloadSize || blob.size() != kHeaderSize + payload + kCrcSize) {
-    return makeError(ErrorCode::Corrupt, "calibration blob has a wrong size for version 1");
+  const std::size_t expected = version == 1 ? kPayloadSizeV1 : kPayloadSize;
+  if (payload != expected || blob.size() != kHeaderSize + payload + kCrcSize) {
+    return makeError(ErrorCode::Corrupt,
+                     "calibration blob has a wrong size for version " + std::to_string(version));
   }
   Reader tail(blob.subspan(kHeaderSize + payload));
   if (tail.u32() != crc32(blob.first(kHeaderSize + payload))) {
@@ -126,8 +133,13 @@ Result<SensorCalibration> decodeCalibration(std::span<const std::uint8_t> blob) 
   cal.mag_dip_rad = r.f64();
   cal.mag_fit_residual = r.f64();
   cal.mag_fit_coverage = r.f64();
+  if (version >= 2) {
+    for (int row = 0; row < 3; ++row) {
+      for (int c = 0; c < 3; ++c) cal.gyro_matrix(row, c) = r.f64();
+    }
+  }
   const bool finite = cal.gyro_bias_rad_s.allFinite() && cal.acc_bias_m_s2.allFinite() && cal.acc_scale.allFinite() &&
-                      cal.mag_offset_uT.allFinite() && cal.mag_matrix.allFinite() &&
+                      cal.mag_offset_uT.allFinite() && cal.mag_matrix.allFinite() && cal.gyro_matrix.allFinite() &&
                       std::isfinite(cal.mag_field_norm_uT) && std::isfinite(cal.mag_dip_rad) &&
                       std::isfinite(cal.mag_fit_residual) && std::isfinite(cal.mag_fit_coverage);
   if (!finite) return makeError(ErrorCode::Corrupt, "calibration blob holds non-finite values");

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <string>
+#include <vector>
 
 namespace imucap::fusion {
 namespace {
@@ -197,6 +198,144 @@ Result<AccFit> fitAccelerometer(std::span<const Vec3> poses, double g) {
     r2 += e * e;
   }
   fit.residual_m_s2 = std::sqrt(r2 / static_cast<double>(poses.size()));
+  return fit;
+}
+
+namespace {
+
+/// One comparison window: the field direction at its ends and the rates in between.
+struct SensitivityWindow {
+  Vec3 from;   ///< unit field direction at the start, sensor frame
+  Vec3 to;     ///< ... at the end
+  std::size_t first_rate = 0;  ///< rates[first_rate .. last_rate] span the window
+  std::size_t last_rate = 0;
+};
+
+/// skew(a) * b = a x b.
+Mat3 skew(const Vec3& a) {
+  Mat3 m;
+  m << 0.0, -a.z(), a.y(), a.z(), 0.0, -a.x(), -a.y(), a.x(), 0.0;
+  return m;
+}
+
+/// The turns of every step through one sensitivity matrix, accumulated once so that any window's turn and
+/// Jacobian come from two lookups.
+class IntegratedRates {
+ public:
+  IntegratedRates(std::span<const TimedRate> rates, const Mat3& k) : q_(rates.size()), p_(rates.size()) {
+    if (rates.empty()) return;
+    q_[0] = Quat::identity();
+    p_[0].setZero();
+    for (std::size_t i = 0; i + 1 < rates.size(); ++i) {
+      const double dt = rates[i + 1].t_s - rates[i].t_s;
+      const Vec3 u = 0.5 * dt * (rates[i].gyr_rad_s + rates[i + 1].gyr_rad_s);
+      q_[i + 1] = q_[i] * Quat::exp(k * u);
+      const Mat3 r = q_[i + 1].matrix();
+      p_[i + 1] = p_[i];
+      for (int row = 0; row < 3; ++row) {
+        for (int col = 0; col < 3; ++col) p_[i + 1].col(3 * row + col) += r.col(row) * u[col];
+      }
+    }
+  }
+
+  /// The window's field residual (predicted minus measured end direction), and its Jacobian with respect to the
+  /// nine entries of the matrix (row-major). A perturbation dK of step i's turn exp(k u) is, to first order,
+  /// exp(k u) exp(dK u); carried to the window's end frame it becomes R_end^T R_i dK u, so the end's turn error
+  /// d is linear in dK, and the predicted direction exp(-d) p = p + p x d.
+  Vec3 residual(const SensitivityWindow& w, Eigen::Matrix<double, 3, 9>* jacobian) const {
+    const Quat turn = q_[w.first_rate].inverse() * q_[w.last_rate];
+    const Vec3 predicted = turn.inverse() * w.from;
+    if (jacobian) {
+      const Mat3 start_t = q_[w.first_rate].matrix().transpose();
+      *jacobian = skew(predicted) * (turn.matrix().transpose() * (start_t * (p_[w.last_rate] - p_[w.first_rate])));
+    }
+    return predicted - w.to;
+  }
+
+ private:
+  std::vector<Quat> q_;                             ///< turn from the first sample to sample i
+  std::vector<Eigen::Matrix<double, 3, 9>> p_;      ///< prefix sums of R(q_i) e_row u[col]
+};
+
+double rmsResidual(std::span<const TimedRate> rates, const std::vector<SensitivityWindow>& windows, const Mat3& k) {
+  const IntegratedRates integrated(rates, k);
+  double sq = 0.0;
+  for (const SensitivityWindow& w : windows) sq += integrated.residual(w, nullptr).squaredNorm();
+  return std::sqrt(sq / static_cast<double>(std::max<std::size_t>(windows.size(), 1)));
+}
+
+}  // namespace
+
+Result<GyroSensitivityFit> fitGyroSensitivity(std::span<const TimedRate> rates, std::span<const TimedField> fields,
+                                              const GyroSensitivityParams& params) {
+  // Windows from every field sample to the first one window_s later, whose rates cover them without holes and
+  // turn enough (they overlap: each field sample's noise is shared by a few windows, the turns are not).
+  std::vector<SensitivityWindow> windows;
+  std::size_t r = 0;
+  std::size_t b = 0;
+  double next_start_s = fields.empty() ? 0.0 : fields.front().t_s;
+  for (std::size_t a = 0; a < fields.size(); ++a) {
+    if (fields[a].t_s < next_start_s) continue;
+    b = std::max(b, a + 1);
+    while (b < fields.size() && fields[b].t_s - fields[a].t_s < params.window_s) ++b;
+    if (b >= fields.size()) break;
+    while (r < rates.size() && rates[r].t_s < fields[a].t_s) ++r;
+    if (r >= rates.size() || rates[r].t_s != fields[a].t_s) continue;
+    std::size_t e = r;
+    bool holes = false;
+    while (e + 1 < rates.size() && rates[e + 1].t_s <= fields[b].t_s) {
+      holes = holes || rates[e + 1].t_s - rates[e].t_s > params.max_gap_s;
+      ++e;
+    }
+    if (holes || rates[e].t_s != fields[b].t_s || !(fields[a].field.norm() > 0.0) || !(fields[b].field.norm() > 0.0)) {
+      continue;
+    }
+    const SensitivityWindow w{fields[a].field.normalized(), fields[b].field.normalized(), r, e};
+    Vec3 turn = Vec3::Zero();
+    for (std::size_t i = r; i < e; ++i) turn += (rates[i + 1].t_s - rates[i].t_s) * rates[i].gyr_rad_s;
+    if (turn.norm() < params.min_turn_rad) continue;
+    windows.push_back(w);
+    next_start_s = fields[a].t_s + params.stride_s;
+  }
+  if (windows.size() < params.min_windows) {
+    char buf[200];
+    std::snprintf(buf, sizeof buf,
+                  "gyroscope sensitivity: %zu windows of %.2f s turned the sensor by %.1f deg or more, need %zu; "
+                  "turn the sensor more during the moves",
+                  windows.size(), params.window_s, radToDeg(params.min_turn_rad), params.min_windows);
+    return makeError(ErrorCode::InvalidArgument, buf);
+  }
+
+  GyroSensitivityFit fit;
+  fit.windows = windows.size();
+  fit.residual_before = rmsResidual(rates, windows, Mat3::Identity());
+  Mat3 k = Mat3::Identity();
+  for (int it = 0; it < params.iterations; ++it) {
+    Eigen::Matrix<double, 9, 9> jtj = Eigen::Matrix<double, 9, 9>::Zero();
+    Eigen::Matrix<double, 9, 1> jtr = Eigen::Matrix<double, 9, 1>::Zero();
+    Eigen::Matrix<double, 3, 9> jac;
+    const IntegratedRates integrated(rates, k);
+    for (const SensitivityWindow& w : windows) {
+      const Vec3 res = integrated.residual(w, &jac);
+      jtj += jac.transpose() * jac;
+      jtr += jac.transpose() * res;
+    }
+    const Eigen::Matrix<double, 9, 1> delta = jtj.ldlt().solve(-jtr);
+    if (!delta.allFinite()) break;
+    for (int p = 0; p < 9; ++p) k(p / 3, p % 3) += delta[p];
+    if (delta.cwiseAbs().maxCoeff() < 1e-6) break;
+  }
+  fit.residual_after = rmsResidual(rates, windows, k);
+  const double moved = (k - Mat3::Identity()).cwiseAbs().maxCoeff();
+  if (!k.allFinite() || moved > params.max_correction) {
+    char buf[200];
+    std::snprintf(buf, sizeof buf,
+                  "gyroscope sensitivity: the fit moves an entry %.3f from identity (limit %.3f); the field was "
+                  "probably not steady during the moves",
+                  moved, params.max_correction);
+    return makeError(ErrorCode::InvalidArgument, buf);
+  }
+  fit.matrix = k;
   return fit;
 }
 

@@ -130,12 +130,33 @@ TEST(CalibrationBlob, RoundTripsExactly) {
   c.mag_matrix << 1.01, 0.02, 0.0, 0.02, 0.98, -0.01, 0.0, -0.01, 1.0;
   c.mag_field_norm_uT = 48.1;
   c.mag_dip_rad = 1.1;
+  c.gyro_matrix << 1.012, -0.018, 0.004, 0.011, 0.991, 0.0, -0.007, 0.02, 1.003;
   const auto blob = encodeCalibration(c);
-  EXPECT_EQ(blob.size(), 216u);  // the version-1 layout of docs/fusion.md
+  EXPECT_EQ(blob.size(), 288u);  // the version-2 layout of docs/fusion.md
   EXPECT_LE(blob.size(), kMaxCalibrationBlobSize);
   const auto back = decodeCalibration(blob);
   ASSERT_TRUE(back) << back.error().message;
   EXPECT_EQ(*back, c);
+}
+
+TEST(CalibrationBlob, VersionOneBlobsStillDecodeWithAnIdentityGyroscopeMatrix) {
+  // A suit calibrated by an older build holds 216-byte version-1 blobs: the same fields without the matrix.
+  SensorCalibration c;
+  c.flags = SensorCalibration::kGyroBias;
+  c.gyro_bias_rad_s = Vec3(0.004, 0.0, -0.001);
+  c.gyro_matrix(0, 1) = 0.5;  // not in version 1: cut off below
+  auto blob = encodeCalibration(c);
+  blob.resize(blob.size() - 4 - 72);
+  blob[4] = 1;
+  blob[6] = 204;
+  blob[7] = 0;
+  const std::uint32_t crc = crc32(blob);
+  for (int i = 0; i < 4; ++i) blob.push_back(static_cast<std::uint8_t>(crc >> (8 * i)));
+  ASSERT_EQ(blob.size(), 216u);
+  const auto back = decodeCalibration(blob);
+  ASSERT_TRUE(back) << back.error().message;
+  EXPECT_EQ(back->gyro_bias_rad_s, c.gyro_bias_rad_s);
+  EXPECT_EQ(back->gyro_matrix, Mat3::Identity());
 }
 
 TEST(CalibrationBlob, RejectsDamagedBlobs) {
@@ -154,7 +175,7 @@ TEST(CalibrationBlob, RejectsDamagedBlobs) {
   EXPECT_NE(decodeCalibration(magic).error().message.find("magic"), std::string::npos);
 
   auto newer = blob;
-  newer[4] = 2;  // version 2, checksum fixed up: still refused as unsupported
+  newer[4] = 3;  // version 3, checksum fixed up: still refused as unsupported
   const std::uint32_t crc = crc32(std::span(newer).first(newer.size() - 4));
   for (int i = 0; i < 4; ++i) newer[newer.size() - 4 + static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(crc >> (8 * i));
   EXPECT_EQ(decodeCalibration(newer).error().code, ErrorCode::Unsupported);
@@ -191,6 +212,76 @@ TEST(MagDisturbance, DetectsNormAndDipWithHysteresis) {
   // A dip change of 15 deg at the same norm.
   const Vec3 tilted = Quat::fromAxisAngle(Vec3::UnitX(), degToRad(15.0)) * field;
   EXPECT_TRUE(det.update(tilted, up));
+}
+
+}  // namespace
+}  // namespace imucap::fusion
+
+namespace imucap::fusion {
+namespace {
+
+/// A sensor turned by a smooth, rich motion in a steady field: gyroscope at 200 Hz through `sensitivity`, the
+/// field at 100 Hz, both with noise like the ICM-20948's.
+struct TurningSensor {
+  std::vector<TimedRate> rates;
+  std::vector<TimedField> fields;
+};
+
+TurningSensor turnSensor(const Mat3& sensitivity, double duration_s, double rate_scale, std::uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  const Vec3 field_world(0.0, 20.0, -44.0);
+  auto omega = [rate_scale](double t) -> Vec3 {
+    return rate_scale * Vec3(2.0 * std::sin(1.3 * t) + 1.0 * std::sin(3.1 * t + 1.0),
+                             1.5 * std::sin(0.9 * t + 2.0) + 1.2 * std::sin(2.3 * t),
+                             1.8 * std::sin(1.7 * t + 0.5) + 0.7 * std::sin(4.1 * t + 2.5));
+  };
+  TurningSensor out;
+  Quat q_world_sensor = Quat::identity();
+  constexpr int kSubsteps = 20;
+  constexpr double kDt = 1.0 / 200.0;
+  for (int k = 0; k * kDt <= duration_s; ++k) {
+    const double t = k * kDt;
+    const Vec3 noise(normal(rng), normal(rng), normal(rng));
+    out.rates.push_back({t, sensitivity * omega(t) + degToRad(0.1) * noise});
+    if (k % 2 == 0) {
+      const Vec3 mag_noise(normal(rng), normal(rng), normal(rng));
+      out.fields.push_back({t, q_world_sensor.inverse() * field_world + 0.6 * mag_noise});
+    }
+    for (int s = 0; s < kSubsteps; ++s) {
+      const double ts = t + (s + 0.5) * kDt / kSubsteps;
+      q_world_sensor = q_world_sensor * Quat::exp(omega(ts) * (kDt / kSubsteps));
+    }
+  }
+  return out;
+}
+
+TEST(GyroSensitivityFit, RecoversScaleAndCrossAxisErrorsFromTurnsInASteadyField) {
+  Mat3 sensitivity;  // +-1.5 % scale, +-2 % cross-axis: the datasheet's tolerances
+  sensitivity << 1.015, 0.02, -0.012, -0.018, 0.986, 0.007, 0.011, -0.02, 1.009;
+  const TurningSensor s = turnSensor(sensitivity, 20.0, 1.0, 5);
+  auto fit = fitGyroSensitivity(s.rates, s.fields);
+  ASSERT_TRUE(fit) << fit.error().message;
+  const Mat3 residual_error = fit->matrix * sensitivity - Mat3::Identity();
+  EXPECT_LT(residual_error.cwiseAbs().maxCoeff(), 0.003) << fit->matrix;  // from 0.02 before
+  EXPECT_LT(fit->residual_after, fit->residual_before);
+  EXPECT_GT(fit->windows, 1000u);
+}
+
+TEST(GyroSensitivityFit, RefusesWhenTheSensorHardlyTurned) {
+  const TurningSensor s = turnSensor(Mat3::Identity(), 20.0, 0.005, 6);
+  auto fit = fitGyroSensitivity(s.rates, s.fields);
+  ASSERT_FALSE(fit);
+  EXPECT_NE(fit.error().message.find("turn the sensor more"), std::string::npos) << fit.error().message;
+}
+
+TEST(GyroSensitivityFit, RefusesAFieldThatIsNotSteady) {
+  // The field turns on its own (a magnet carried alongside): the fit would have to bend the gyroscope a lot.
+  TurningSensor s = turnSensor(Mat3::Identity(), 20.0, 1.0, 7);
+  for (TimedField& f : s.fields) f.field = Quat::fromAxisAngle(Vec3::UnitZ(), 0.8 * f.t_s) * f.field;
+  auto fit = fitGyroSensitivity(s.rates, s.fields);
+  ASSERT_FALSE(fit);
+  EXPECT_NE(fit.error().message.find("not steady"), std::string::npos) << fit.error().message;
 }
 
 }  // namespace

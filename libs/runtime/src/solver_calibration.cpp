@@ -39,8 +39,18 @@ void CalibrationRun::start(CalibrationStep step, double duration_s) {
   node_of_channel_.fill(-1);
   for (auto& s : samples_) s.clear();
   for (auto& f : fields_) f.clear();
+  for (auto& t : field_times_) t.clear();
+  for (auto& r : rates_) r.clear();
   pose_.clear();
   headless_.reset();
+}
+
+void CalibrationRun::releaseSamples() {
+  for (auto& s : samples_) std::vector<fusion::ImuSample>().swap(s);
+  for (auto& f : fields_) std::vector<Vec3>().swap(f);
+  for (auto& t : field_times_) std::vector<double>().swap(t);
+  for (auto& r : rates_) std::vector<fusion::TimedRate>().swap(r);
+  pose_.clear();
 }
 
 void CalibrationRun::cancel() {
@@ -48,13 +58,12 @@ void CalibrationRun::cancel() {
   phase_ = CalibrationPhase::Idle;
   progress_ = 0.0f;
   copyText(message_, "calibration cancelled");
-  for (auto& s : samples_) std::vector<fusion::ImuSample>().swap(s);
-  for (auto& f : fields_) std::vector<Vec3>().swap(f);
-  pose_.clear();
+  releaseSamples();
 }
 
 void CalibrationRun::beginFrame(double t_s) {
   if (phase_ == CalibrationPhase::Running && !start_t_s_) start_t_s_ = t_s;
+  frame_t_s_ = t_s;
 }
 
 void CalibrationRun::add(const StepInput& in) {
@@ -64,7 +73,11 @@ void CalibrationRun::add(const StepInput& in) {
       samples_[in.channel].push_back(*in.raw);
       break;
     case CalibrationStep::Mag:
-      if (in.raw->has_mag) fields_[in.channel].push_back(in.raw->mag_uT);
+      rates_[in.channel].push_back({frame_t_s_, in.raw->gyr_rad_s});
+      if (in.raw->has_mag) {
+        fields_[in.channel].push_back(in.raw->mag_uT);
+        field_times_[in.channel].push_back(frame_t_s_);
+      }
       break;
     case CalibrationStep::TPose:
     case CalibrationStep::NPose:
@@ -82,9 +95,7 @@ std::optional<CalibrationRun::Outcome> CalibrationRun::endFrame(
   if (elapsed_s < duration_s_) return std::nullopt;
   elapsed_s_ = elapsed_s;
   std::optional<Outcome> outcome = finish(params, current);
-  for (auto& s : samples_) std::vector<fusion::ImuSample>().swap(s);
-  for (auto& f : fields_) std::vector<Vec3>().swap(f);
-  pose_.clear();
+  releaseSamples();
   return outcome;
 }
 
@@ -163,9 +174,31 @@ std::optional<CalibrationRun::Outcome> CalibrationRun::finishGyro(
   return outcome;
 }
 
+void CalibrationRun::fitSensitivity(std::size_t c, const SolverParams& params, fusion::SensorCalibration& cal,
+                                    SensitivityTally& tally) const {
+  std::vector<fusion::TimedField> fields(fields_[c].size());
+  for (std::size_t i = 0; i < fields.size(); ++i) {
+    fields[i] = {field_times_[c][i], cal.mag_matrix * (fields_[c][i] - cal.mag_offset_uT)};
+  }
+  std::vector<fusion::TimedRate> rates(rates_[c].size());
+  for (std::size_t i = 0; i < rates.size(); ++i) {
+    rates[i] = {rates_[c][i].t_s, rates_[c][i].gyr_rad_s - cal.gyro_bias_rad_s};
+  }
+  auto fit = fusion::fitGyroSensitivity(rates, fields, params.gyro_sensitivity);
+  if (!fit) {
+    if (tally.refused++ == 0) tally.first_refusal = channelName(c, node_of_channel_[c]) + ": " + fit.error().message;
+    return;
+  }
+  cal.gyro_matrix = fit->matrix;
+  cal.flags |= fusion::SensorCalibration::kGyroSensitivity;
+  ++tally.fitted;
+  tally.largest = std::max(tally.largest, (fit->matrix - Mat3::Identity()).cwiseAbs().maxCoeff());
+}
+
 std::optional<CalibrationRun::Outcome> CalibrationRun::finishMag(
     const SolverParams& params, const std::array<fusion::SensorCalibration, kNodeCount>& current) {
   Outcome outcome;
+  SensitivityTally sensitivity;
   std::size_t failed = 0;
   std::string first_failure;
   double worst_residual = 0.0;
@@ -184,6 +217,7 @@ std::optional<CalibrationRun::Outcome> CalibrationRun::finishMag(
     cal.mag_fit_coverage = fit->coverage;
     cal.flags |= fusion::SensorCalibration::kMagSoftHardIron;
     worst_residual = std::max(worst_residual, fit->residual);
+    if (params.fit_gyro_sensitivity) fitSensitivity(c, params, cal, sensitivity);
     outcome.channels.emplace_back(c, cal);
   }
   if (failed > 0) {
@@ -194,8 +228,14 @@ std::optional<CalibrationRun::Outcome> CalibrationRun::finishMag(
     fail("Mag failed: no magnetometer delivered samples during the step");
     return std::nullopt;
   }
-  succeed(fmt::format("Mag done: {} sensors calibrated (worst residual {:.1f} %)", outcome.channels.size(),
-                      100.0 * worst_residual));
+  std::string gyro_note;
+  if (sensitivity.fitted > 0 || sensitivity.refused > 0) {
+    gyro_note = fmt::format("; gyroscope sensitivity on {} (largest correction {:.1f} %)", sensitivity.fitted,
+                            100.0 * sensitivity.largest);
+    if (sensitivity.refused > 0) gyro_note += fmt::format(", kept on {}: {}", sensitivity.refused, sensitivity.first_refusal);
+  }
+  succeed(fmt::format("Mag done: {} sensors calibrated (worst residual {:.1f} %){}", outcome.channels.size(),
+                      100.0 * worst_residual, gyro_note));
   return outcome;
 }
 

@@ -76,6 +76,18 @@ class CalibrationRun {
   std::optional<Outcome> finishPose(const SolverParams& params);
   void fail(std::string_view message);
   void succeed(std::string_view message);
+  struct SensitivityTally {
+    std::size_t fitted = 0;
+    std::size_t refused = 0;
+    double largest = 0.0;
+    std::string first_refusal;
+  };
+  /// The Mag step's gyroscope sensitivity fit on channel c, with the magnetometer calibration just fitted in `cal`;
+  /// on success it goes into `cal`, else `cal` keeps its matrix and the tally says why.
+  void fitSensitivity(std::size_t c, const SolverParams& params, fusion::SensorCalibration& cal,
+                      SensitivityTally& tally) const;
+  /// Frees the samples a step collected.
+  void releaseSamples();
 
   CalibrationStep step_ = CalibrationStep::Gyro;
   CalibrationPhase phase_ = CalibrationPhase::Idle;
@@ -85,7 +97,10 @@ class CalibrationRun {
   float progress_ = 0.0f;
   char message_[kMessageSize]{};
   std::array<std::vector<fusion::ImuSample>, kNodeCount> samples_{};  ///< Gyro: raw samples per channel
-  std::array<std::vector<Vec3>, kNodeCount> fields_{};                ///< Mag: raw fields per channel
+  std::array<std::vector<Vec3>, kNodeCount> fields_{};                ///< Mag: raw fields per channel ...
+  std::array<std::vector<double>, kNodeCount> field_times_{};         ///< ... their suit times
+  std::array<std::vector<fusion::TimedRate>, kNodeCount> rates_{};    ///< Mag: raw gyroscope per channel
+  double frame_t_s_ = 0.0;                                            ///< suit time of the frame being added
   std::array<std::int8_t, kNodeCount> node_of_channel_{};            ///< as seen during the step
   body::StillPoseRecorder pose_;
   body::NodeMask headless_;  ///< pose steps: nodes whose heading is free (6-axis), not checked against the body's

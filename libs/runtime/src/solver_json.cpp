@@ -226,6 +226,14 @@ void fields(P& p, V&& v) {
     v("min_coverage", p.min_coverage);
     v("max_residual", p.max_residual);
     v("min_samples", p.min_samples);
+  } else if constexpr (std::is_same_v<T, fusion::GyroSensitivityParams>) {
+    v("window_s", p.window_s);
+    v("stride_s", p.stride_s);
+    v("min_turn_rad", p.min_turn_rad);
+    v("max_gap_s", p.max_gap_s);
+    v("min_windows", p.min_windows);
+    v("max_correction", p.max_correction);
+    v("iterations", p.iterations);
   } else if constexpr (std::is_same_v<T, interact::GestureFilterParams>) {
     v("hold_s", p.hold_s);
     v("enter_ratio", p.enter_ratio);
@@ -243,9 +251,11 @@ void fields(P& p, V&& v) {
     v("forward_heading_rad", p.forward_heading_rad);
     v("max_tilt_error_rad", p.max_tilt_error_rad);
     v("max_heading_error_rad", p.max_heading_error_rad);
+    v("heading_outlier_rad", p.heading_outlier_rad);
   } else if constexpr (std::is_same_v<T, fusion::SensorCalibration>) {
     v("flags", p.flags);
     v("gyro_bias_rad_s", p.gyro_bias_rad_s);
+    v("gyro_matrix", p.gyro_matrix);
     v("acc_bias_m_s2", p.acc_bias_m_s2);
     v("acc_scale", p.acc_scale);
     v("mag_offset_uT", p.mag_offset_uT);
@@ -410,6 +420,8 @@ std::string toJson(const SolverParams& p) {
   j["undriven"] = toObject(p.undriven);
   j["gyro_bias"] = toObject(p.gyro_bias);
   j["mag_fit"] = toObject(p.mag_fit);
+  j["fit_gyro_sensitivity"] = p.fit_gyro_sensitivity;
+  j["gyro_sensitivity"] = toObject(p.gyro_sensitivity);
   j["stillness"] = toObject(p.stillness);
   j["use_uncalibrated_mag"] = p.use_uncalibrated_mag;
   return j.dump();
@@ -461,6 +473,10 @@ Result<SolverParams> solverParamsFromJson(std::string_view text) {
     if (j.contains("undriven")) fromObject(j.at("undriven"), p.undriven, "solver.undriven");
     if (j.contains("gyro_bias")) fromObject(j.at("gyro_bias"), p.gyro_bias, "solver.gyro_bias");
     if (j.contains("mag_fit")) fromObject(j.at("mag_fit"), p.mag_fit, "solver.mag_fit");
+    top("fit_gyro_sensitivity", p.fit_gyro_sensitivity);
+    if (j.contains("gyro_sensitivity")) {
+      fromObject(j.at("gyro_sensitivity"), p.gyro_sensitivity, "solver.gyro_sensitivity");
+    }
     if (j.contains("stillness")) fromObject(j.at("stillness"), p.stillness, "solver.stillness");
     top("use_uncalibrated_mag", p.use_uncalibrated_mag);
   } catch (const FieldError& e) {

@@ -55,6 +55,40 @@ Result<MagFit> fitMagnetometer(std::span<const Vec3> mag_uT, const MagFitParams&
 /// Fraction of the 54 cube-map cells (6 faces x 3 x 3) that the directions of `v` fall into.
 double sphereCoverage(std::span<const Vec3> v);
 
+// ------------------------------------------------------------------------------------------------ gyroscope
+/// One gyroscope sample for the sensitivity fit: suit time and the bias-corrected rate.
+struct TimedRate {
+  double t_s = 0.0;
+  Vec3 gyr_rad_s = Vec3::Zero();
+};
+/// One calibrated magnetometer sample (any unit; only its direction is used).
+struct TimedField {
+  double t_s = 0.0;
+  Vec3 field = Vec3::Zero();
+};
+struct GyroSensitivityParams {
+  double window_s = 0.5;           ///< each comparison spans this much suit time, seconds ...
+  double stride_s = 0.0;           ///< ... and one starts this often (0: at every field sample; they overlap)
+  double min_turn_rad = 0.1;       ///< windows that turn less than this carry no information and are skipped
+  double max_gap_s = 0.05;         ///< windows with a hole in the gyroscope samples longer than this are skipped
+  std::size_t min_windows = 40;    ///< refuse with fewer usable windows
+  double max_correction = 0.1;     ///< refuse when an entry of the matrix moves further than this from identity
+  int iterations = 3;              ///< Gauss-Newton steps (the first lands within 1e-4 from identity)
+};
+struct GyroSensitivityFit {
+  Mat3 matrix = Mat3::Identity();  ///< corrected rate = matrix * (raw - bias)
+  double residual_before = 0.0;    ///< RMS direction error of the field over the windows (rad), with identity ...
+  double residual_after = 0.0;     ///< ... and with the fitted matrix
+  std::size_t windows = 0;
+};
+/// The gyroscope's sensitivity matrix (scale factors and cross-axis terms) from moves that turn the sensor in a
+/// steady magnetic field: over each window, the field's direction in the sensor frame must turn the way the
+/// integrated gyroscope says. A Gauss-Newton fit of the nine entries on those windows. The field must be
+/// calibrated (hard and soft iron removed); the rates bias-corrected. InvalidArgument when too few windows turn
+/// enough, or the fit moves the matrix implausibly far from identity.
+Result<GyroSensitivityFit> fitGyroSensitivity(std::span<const TimedRate> rates, std::span<const TimedField> fields,
+                                              const GyroSensitivityParams& params = {});
+
 // ---------------------------------------------------------------------------------------------- accelerometer
 struct AccFit {
   Vec3 bias_m_s2 = Vec3::Zero();

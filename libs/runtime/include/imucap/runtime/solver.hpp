@@ -45,6 +45,10 @@ struct SolverParams {
   body::UndrivenParams undriven;            ///< the rule for segments without a sensor (or data this frame)
   fusion::GyroBiasParams gyro_bias;         ///< Gyro step: rest detection (sample_rate_hz is overwritten)
   fusion::MagFitParams mag_fit;             ///< Mag step: the ellipsoid fit's limits
+  /// Mag step: also fit each gyroscope's sensitivity matrix (scale and cross-axis) against the calibrated field
+  /// turning during the moves. A sensor whose fit is refused keeps its matrix (the step still succeeds).
+  bool fit_gyro_sensitivity = true;
+  fusion::GyroSensitivityParams gyro_sensitivity;
   body::StillnessParams stillness;          ///< TPose/NPose step: how still the pose must be held
   /// false (default): a channel's magnetometer is used (9-axis) only once it has a hard/soft-iron calibration;
   /// before that it runs 6-axis, since an uncalibrated field (hundreds of uT of hard iron) gives a wrong heading.
