@@ -38,6 +38,16 @@ if(TARGET cli_tests)
   add_dependencies(cli_tests imucap_cli)
 endif()
 
+# The accuracy targets on the shared walk clip (docs/body.md), two seeds of mountings and sensor errors.
+if(IMUCAP_BUILD_TESTS AND TARGET imucap::runtime AND EXISTS ${CMAKE_SOURCE_DIR}/../shared/data/motion/cmu_01_01_walk.bvh)
+  foreach(seed 1 2)
+    add_test(NAME eval_sim_walk_seed${seed}
+             COMMAND imucap_cli eval sim --motion ${CMAKE_SOURCE_DIR}/../shared/data/motion/cmu_01_01_walk.bvh
+                     --seed ${seed} --check)
+    set_tests_properties(eval_sim_walk_seed${seed} PROPERTIES LABELS accuracy TIMEOUT 600)
+  endforeach()
+endif()
+
 # The soak's CI version: two minutes at 47 nodes x 1000 Hz with 2 % loss (memory flat, nothing lost inside the host,
 # the host's loss count equal to the injected loss). Optimised builds only: a sanitizer build cannot hold the rate.
 if(IMUCAP_BUILD_TESTS AND NOT IMUCAP_SANITIZE AND TARGET imucap::runtime)

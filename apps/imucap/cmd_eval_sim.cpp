@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace imucap::app {
 namespace {
@@ -78,7 +79,27 @@ struct EvalSimCli {
   std::string error_model = "default";
   bool keep_heading = false;
   bool json = false;
+  bool check = false;
 };
+
+/// The accuracy targets (docs/body.md): each missed one, with its figure.
+std::vector<std::string> missedTargets(const SimEvalReport& r) {
+  std::vector<std::string> missed;
+  char buf[96];
+  if (!(r.body_segment_rms_deg <= 2.0)) {
+    std::snprintf(buf, sizeof buf, "body segments %.2f deg RMS (target <= 2)", r.body_segment_rms_deg);
+    missed.emplace_back(buf);
+  }
+  if (!(r.finger_joint_rms_deg <= 3.0)) {
+    std::snprintf(buf, sizeof buf, "finger joints %.2f deg RMS (target <= 3)", r.finger_joint_rms_deg);
+    missed.emplace_back(buf);
+  }
+  if (!(r.fingertip_rms_mm <= 10.0)) {
+    std::snprintf(buf, sizeof buf, "fingertips %.1f mm RMS (target <= 10)", r.fingertip_rms_mm);
+    missed.emplace_back(buf);
+  }
+  return missed;
+}
 
 int runEvalSim(const EvalSimCli& cli) {
   SimEvalOptions o = cli.options;
@@ -96,6 +117,11 @@ int runEvalSim(const EvalSimCli& cli) {
   }
   for (const StepReport& s : report->calibration) {
     if (!s.ok) return kExitFailure;
+  }
+  if (cli.check) {
+    const std::vector<std::string> missed = missedTargets(*report);
+    for (const std::string& m : missed) std::fprintf(stderr, "imucap eval sim: target missed: %s\n", m.c_str());
+    if (!missed.empty()) return kExitFailure;
   }
   return kExitOk;
 }
@@ -130,6 +156,9 @@ void addEvalSimCommand(CLI::App& app, AppContext& ctx) {
       ->check(CLI::IsMember({"default", "off"}));
   cmd->add_flag("--keep-heading", cli->keep_heading, "Do not remove the global heading offset before scoring");
   cmd->add_flag("--json", cli->json, "One JSON object instead of the table");
+  cmd->add_flag("--check", cli->check,
+                "Exit with 1 when an accuracy target is missed (body segments <= 2 deg, finger joints <= 3 deg, "
+                "fingertips <= 10 mm RMS), naming it");
   cmd->callback([&ctx, cli] { ctx.action = [cli] { return runEvalSim(*cli); }; });
 }
 

@@ -131,10 +131,9 @@ void SolverImpl::solveSensors(const protocol::DataFrame& frame, Snapshot& out) {
     if (!bit(frame.presence_mask, c)) continue;
     present_.set(node);
     raw_[c] = scale_.toSi(frame.nodes[c], bit(frame.mag_new_mask, c));
-    fusion::ImuSample cal = calibration_[c].apply(raw_[c]);
+    const fusion::ImuSample cal = filterInput(c, raw_[c]);
     const bool mag_usable = params_.use_uncalibrated_mag ||
                             (calibration_[c].flags & fusion::SensorCalibration::kMagSoftHardIron) != 0;
-    cal.has_mag = cal.has_mag && mag_usable;
     fusion::OrientationFilter& filter = filters_[node];
     filter.update(cal);
     filter_started_[node] = true;
@@ -246,7 +245,16 @@ void SolverImpl::fillObjects(Snapshot& out) {
   }
 }
 
-bool SolverImpl::setCalibration(std::size_t channel, const fusion::SensorCalibration& cal) {
+fusion::ImuSample SolverImpl::filterInput(std::size_t channel, const fusion::ImuSample& raw) const {
+  fusion::ImuSample cal = calibration_[channel].apply(raw);
+  const bool mag_usable = params_.use_uncalibrated_mag ||
+                          (calibration_[channel].flags & fusion::SensorCalibration::kMagSoftHardIron) != 0;
+  cal.has_mag = cal.has_mag && mag_usable;
+  return cal;
+}
+
+bool SolverImpl::setCalibration(std::size_t channel, const fusion::SensorCalibration& cal,
+                                std::span<const KeptSample> rerun) {
   const fusion::SensorCalibration before = calibration_[channel];
   calibration_[channel] = cal;
   const std::int8_t n = node_of_channel_[channel];
@@ -255,9 +263,13 @@ bool SolverImpl::setCalibration(std::size_t channel, const fusion::SensorCalibra
   const bool heading_source_changed =
       !params_.use_uncalibrated_mag && (before.flags & kMag) == 0 && (cal.flags & kMag) != 0;
   fusion::OrientationFilter& filter = filters_[static_cast<std::size_t>(n)];
-  fusion::OrientationFilterState state = filter.state();
-  // The calibrated gyroscope now has (almost) no bias: the filter's own estimate starts again from zero.
-  if (cal.gyro_bias_rad_s != before.gyro_bias_rad_s) state.bias_rad_s = Vec3::Zero();
+  // A rerun starts from the state before the step's first sample; the adjustments below apply to it alike.
+  fusion::OrientationFilterState state = rerun.empty() ? filter.state() : step_start_filters_[static_cast<std::size_t>(n)];
+  // The calibrated gyroscope now has (almost) no bias: the filter's own estimate starts again from zero. So too
+  // after a new sensitivity matrix: the filter's estimate learnt the old matrix's errors during the moves as bias.
+  if (cal.gyro_bias_rad_s != before.gyro_bias_rad_s || cal.gyro_matrix != before.gyro_matrix) {
+    state.bias_rad_s = Vec3::Zero();
+  }
   // A new field calibration changes the field's norm: the filter takes its reference (and heading) afresh.
   if (cal.mag_offset_uT != before.mag_offset_uT || cal.mag_matrix != before.mag_matrix) {
     state.mag_initialised = false;
@@ -265,6 +277,7 @@ bool SolverImpl::setCalibration(std::size_t channel, const fusion::SensorCalibra
     display_turn_[static_cast<std::size_t>(n)].reset();
   }
   filter.setState(state);
+  for (const KeptSample& k : rerun) filter.update(filterInput(channel, k.sample()));
   return heading_source_changed;
 }
 
@@ -273,7 +286,9 @@ void SolverImpl::applyOutcome(const CalibrationRun::Outcome& outcome) {
     CalibrationUpdate update;
     bool heading_source_changed = false;
     for (const auto& [channel, cal] : outcome.channels) {
-      heading_source_changed = setCalibration(channel, cal) || heading_source_changed;
+      const std::span<const KeptSample> rerun =
+          outcome.rerun_filters ? run_.kept(channel) : std::span<const KeptSample>{};
+      heading_source_changed = setCalibration(channel, cal, rerun) || heading_source_changed;
       update.channels.emplace_back(channel, cal);
     }
     pending_update_ = std::move(update);
@@ -285,6 +300,7 @@ void SolverImpl::applyOutcome(const CalibrationRun::Outcome& outcome) {
     }
   }
   if (outcome.alignment) alignment_ = outcome.alignment;
+  if (outcome.rerun_filters) run_.releaseSamples();
 }
 
 Status SolverImpl::loadScene(const std::string& scene_json) {
@@ -316,6 +332,7 @@ Status SolverImpl::apply(const SolverCommand& command) {
         duration_s = params_.pose_calibration_s;
       }
       run_.start(command.step, duration_s);
+      for (std::size_t n = 0; n < kNodeCount; ++n) step_start_filters_[n] = filters_[n].state();
       return ok();
     }
     case SolverCommand::Kind::CancelCalibration:

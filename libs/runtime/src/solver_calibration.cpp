@@ -40,16 +40,35 @@ void CalibrationRun::start(CalibrationStep step, double duration_s) {
   for (auto& s : samples_) s.clear();
   for (auto& f : fields_) f.clear();
   for (auto& t : field_times_) t.clear();
-  for (auto& r : rates_) r.clear();
+  for (auto& k : kept_) k.clear();
   pose_.clear();
   headless_.reset();
+}
+
+KeptSample::KeptSample(double t, const fusion::ImuSample& s) : t_s(t), has_mag(s.has_mag) {
+  for (int i = 0; i < 3; ++i) {
+    gyr_acc_mag[static_cast<std::size_t>(i)] = static_cast<float>(s.gyr_rad_s[i]);
+    gyr_acc_mag[static_cast<std::size_t>(3 + i)] = static_cast<float>(s.acc_m_s2[i]);
+    gyr_acc_mag[static_cast<std::size_t>(6 + i)] = static_cast<float>(s.mag_uT[i]);
+  }
+}
+
+fusion::ImuSample KeptSample::sample() const {
+  fusion::ImuSample s;
+  for (int i = 0; i < 3; ++i) {
+    s.gyr_rad_s[i] = static_cast<double>(gyr_acc_mag[static_cast<std::size_t>(i)]);
+    s.acc_m_s2[i] = static_cast<double>(gyr_acc_mag[static_cast<std::size_t>(3 + i)]);
+    s.mag_uT[i] = static_cast<double>(gyr_acc_mag[static_cast<std::size_t>(6 + i)]);
+  }
+  s.has_mag = has_mag;
+  return s;
 }
 
 void CalibrationRun::releaseSamples() {
   for (auto& s : samples_) std::vector<fusion::ImuSample>().swap(s);
   for (auto& f : fields_) std::vector<Vec3>().swap(f);
   for (auto& t : field_times_) std::vector<double>().swap(t);
-  for (auto& r : rates_) std::vector<fusion::TimedRate>().swap(r);
+  for (auto& k : kept_) std::vector<KeptSample>().swap(k);
   pose_.clear();
 }
 
@@ -73,7 +92,7 @@ void CalibrationRun::add(const StepInput& in) {
       samples_[in.channel].push_back(*in.raw);
       break;
     case CalibrationStep::Mag:
-      rates_[in.channel].push_back({frame_t_s_, in.raw->gyr_rad_s});
+      kept_[in.channel].emplace_back(frame_t_s_, *in.raw);
       if (in.raw->has_mag) {
         fields_[in.channel].push_back(in.raw->mag_uT);
         field_times_[in.channel].push_back(frame_t_s_);
@@ -95,7 +114,7 @@ std::optional<CalibrationRun::Outcome> CalibrationRun::endFrame(
   if (elapsed_s < duration_s_) return std::nullopt;
   elapsed_s_ = elapsed_s;
   std::optional<Outcome> outcome = finish(params, current);
-  releaseSamples();
+  if (!outcome || !outcome->rerun_filters) releaseSamples();
   return outcome;
 }
 
@@ -180,9 +199,9 @@ void CalibrationRun::fitSensitivity(std::size_t c, const SolverParams& params, f
   for (std::size_t i = 0; i < fields.size(); ++i) {
     fields[i] = {field_times_[c][i], cal.mag_matrix * (fields_[c][i] - cal.mag_offset_uT)};
   }
-  std::vector<fusion::TimedRate> rates(rates_[c].size());
+  std::vector<fusion::TimedRate> rates(kept_[c].size());
   for (std::size_t i = 0; i < rates.size(); ++i) {
-    rates[i] = {rates_[c][i].t_s, rates_[c][i].gyr_rad_s - cal.gyro_bias_rad_s};
+    rates[i] = {kept_[c][i].t_s, kept_[c][i].sample().gyr_rad_s - cal.gyro_bias_rad_s};
   }
   auto fit = fusion::fitGyroSensitivity(rates, fields, params.gyro_sensitivity);
   if (!fit) {
@@ -234,6 +253,7 @@ std::optional<CalibrationRun::Outcome> CalibrationRun::finishMag(
                             100.0 * sensitivity.largest);
     if (sensitivity.refused > 0) gyro_note += fmt::format(", kept on {}: {}", sensitivity.refused, sensitivity.first_refusal);
   }
+  outcome.rerun_filters = true;
   succeed(fmt::format("Mag done: {} sensors calibrated (worst residual {:.1f} %){}", outcome.channels.size(),
                       100.0 * worst_residual, gyro_note));
   return outcome;

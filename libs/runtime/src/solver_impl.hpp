@@ -43,6 +43,18 @@ struct StepInput {
   bool has_heading = true;                 ///< the filter takes its heading from the magnetometer
 };
 
+/// One raw sample the Mag step keeps, to fit the gyroscope against and to run the filter again once the step has
+/// calibrated the sensor. Floats: the readings are int16 scaled to SI, which a float holds to 1e-7.
+struct KeptSample {
+  double t_s = 0.0;
+  std::array<float, 9> gyr_acc_mag{};
+  bool has_mag = false;
+
+  KeptSample() = default;
+  KeptSample(double t, const fusion::ImuSample& s);
+  fusion::ImuSample sample() const;
+};
+
 /// One calibration step at a time: collects what it needs over the frames while it runs, then fits.
 class CalibrationRun {
  public:
@@ -50,6 +62,9 @@ class CalibrationRun {
   struct Outcome {
     std::vector<std::pair<std::size_t, fusion::SensorCalibration>> channels;  ///< Gyro, Mag
     std::optional<body::Alignment> alignment;                                 ///< TPose, NPose
+    /// Mag: the filters of these channels should run again over the step's samples (kept()) with their new
+    /// calibration, from their state when the step started, so that the moves' errors do not linger.
+    bool rerun_filters = false;
   };
 
   void start(CalibrationStep step, double duration_s);
@@ -65,6 +80,11 @@ class CalibrationRun {
 
   void fill(CalibrationSnapshot& out) const;
   void appendMessage(std::string_view text);
+  /// Frees the samples a step collected (endFrame does, except after a Mag step that succeeded: its samples stay
+  /// for rerun_filters until this is called).
+  void releaseSamples();
+  /// The Mag step's samples of one channel.
+  std::span<const KeptSample> kept(std::size_t channel) const { return kept_[channel]; }
 
  private:
   std::optional<Outcome> finish(const SolverParams& params,
@@ -86,8 +106,6 @@ class CalibrationRun {
   /// on success it goes into `cal`, else `cal` keeps its matrix and the tally says why.
   void fitSensitivity(std::size_t c, const SolverParams& params, fusion::SensorCalibration& cal,
                       SensitivityTally& tally) const;
-  /// Frees the samples a step collected.
-  void releaseSamples();
 
   CalibrationStep step_ = CalibrationStep::Gyro;
   CalibrationPhase phase_ = CalibrationPhase::Idle;
@@ -99,7 +117,7 @@ class CalibrationRun {
   std::array<std::vector<fusion::ImuSample>, kNodeCount> samples_{};  ///< Gyro: raw samples per channel
   std::array<std::vector<Vec3>, kNodeCount> fields_{};                ///< Mag: raw fields per channel ...
   std::array<std::vector<double>, kNodeCount> field_times_{};         ///< ... their suit times
-  std::array<std::vector<fusion::TimedRate>, kNodeCount> rates_{};    ///< Mag: raw gyroscope per channel
+  std::array<std::vector<KeptSample>, kNodeCount> kept_{};            ///< Mag: every raw sample per channel
   double frame_t_s_ = 0.0;                                            ///< suit time of the frame being added
   std::array<std::int8_t, kNodeCount> node_of_channel_{};            ///< as seen during the step
   body::StillPoseRecorder pose_;
@@ -129,8 +147,12 @@ class SolverImpl final : public Solver {
   void fillSegments(Snapshot& out) const;
   void fillObjects(Snapshot& out);
   void applyOutcome(const CalibrationRun::Outcome& outcome);
-  /// True when the channel's node now takes its heading from the magnetometer (it did not before).
-  bool setCalibration(std::size_t channel, const fusion::SensorCalibration& cal);
+  /// True when the channel's node now takes its heading from the magnetometer (it did not before). With `rerun`,
+  /// the node's filter goes back to its state when the step began and runs again over those samples.
+  bool setCalibration(std::size_t channel, const fusion::SensorCalibration& cal,
+                      std::span<const KeptSample> rerun = {});
+  /// What the channel's filter is given for a raw sample: calibrated, the field only when it is usable.
+  fusion::ImuSample filterInput(std::size_t channel, const fusion::ImuSample& raw) const;
   Status loadScene(const std::string& scene_json);
   Quat mountingOf(std::size_t node) const;
 
@@ -152,6 +174,7 @@ class SolverImpl final : public Solver {
   std::array<std::optional<Quat>, kNodeCount> display_turn_{};
   std::optional<body::Alignment> alignment_;
   CalibrationRun run_;
+  std::array<fusion::OrientationFilterState, kNodeCount> step_start_filters_{};  ///< by node, as a step began
   std::optional<CalibrationUpdate> pending_update_;
 
   // Per-frame working state (kept to avoid allocating).
