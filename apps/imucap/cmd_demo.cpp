@@ -174,7 +174,11 @@ class DemoDirector {
 };
 
 int runDemo(AppContext& ctx, const DemoOptions& options) {
-  auto motion = sim::BodyMotion::fromSpec(options.motion, sim::BodyMotionParams{});
+  // With automatic calibration every motion gets the calibration routine in front (builtin:demo and
+  // builtin:calibration bring their own), so a clip is calibrated and aligned before it plays.
+  sim::BodyMotionParams body;
+  body.calibration_routine = options.calibration == "auto";
+  auto motion = sim::BodyMotion::fromSpec(options.motion, body);
   if (!motion) {
     std::fprintf(stderr, "imucap demo: %s\n", motion.error().describe().c_str());
     return kExitUsage;
