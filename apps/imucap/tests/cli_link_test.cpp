@@ -6,6 +6,8 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <cmath>
+#include <fstream>
 #include <string>
 
 namespace imucap {
@@ -110,6 +112,70 @@ TEST_F(Cli, NoSuitIsAFailureWithAMessageAndBadOptionsAreUsageErrors) {
     ASSERT_TRUE(bad_code);
     EXPECT_EQ(*bad_code, 2) << args[0] << " " << args[1] << " " << args[2] << ": " << bad.err();
   }
+}
+
+TEST_F(Cli, SimWritesTheGroundTruthOfEveryFrameItStreams) {
+  // A body motion streamed to a host: the truth file holds a header line and one line per generated frame, in
+  // sequence, each with 47 orientations and joints, the end sites and both hands' gestures (docs/sim.md).
+  const auto truth_path = dir_ / "truth.jsonl";
+  ChildProcess sim(kImucap,
+                   {"sim", "--motion", "builtin:idle", "--truth", truth_path.string(), "--rate", "200",
+                    "--no-broadcast", "--discovery-port", std::to_string(port_), "--no-flash", "--seed", "3"},
+                   dir_, "sim");
+  ASSERT_TRUE(sim.started());
+  ChildProcess run(kImucap,
+                   {"run", "--device", "auto", "--duration", "2", "--json", "--discovery-port", std::to_string(port_)},
+                   dir_, "run");
+  const auto code = run.wait(20s);
+  sim.terminate();
+  ASSERT_TRUE(code) << "imucap run did not end";
+  ASSERT_EQ(*code, 0) << run.err() << "\nsim:\n" << sim.err();
+  const auto summary = nlohmann::json::parse(run.out(), nullptr, false);
+  ASSERT_TRUE(summary.is_object()) << run.out();
+  const auto received = summary.at("frames_received").get<std::uint64_t>();
+
+  std::ifstream in(truth_path);
+  ASSERT_TRUE(in) << "no truth file";
+  std::string line;
+  ASSERT_TRUE(std::getline(in, line));
+  const auto header = nlohmann::json::parse(line, nullptr, false);
+  ASSERT_TRUE(header.is_object()) << line;
+  EXPECT_EQ(header.at("format").get<std::string>(), "imucap-truth");
+  EXPECT_EQ(header.at("version").get<int>(), 1);
+  EXPECT_EQ(header.at("nodes").size(), 47u);
+  std::uint64_t lines = 0;
+  std::int64_t last_seq = -1;
+  while (std::getline(in, line)) {
+    const auto frame = nlohmann::json::parse(line, nullptr, false);
+    ASSERT_TRUE(frame.is_object()) << "line " << lines + 2 << ": " << line.substr(0, 80);
+    const auto seq = frame.at("seq").get<std::int64_t>();
+    EXPECT_GT(seq, last_seq) << "line " << lines + 2;
+    last_seq = seq;
+    ASSERT_EQ(frame.at("q").size(), 47u);
+    ASSERT_EQ(frame.at("joint_m").size(), 47u);
+    const auto& q = frame.at("q")[0];
+    const double norm = std::sqrt(q[0].get<double>() * q[0].get<double>() + q[1].get<double>() * q[1].get<double>() +
+                                  q[2].get<double>() * q[2].get<double>() + q[3].get<double>() * q[3].get<double>());
+    EXPECT_NEAR(norm, 1.0, 1e-6);
+    EXPECT_TRUE(frame.at("gesture").contains("left"));
+    EXPECT_TRUE(frame.at("gesture").contains("right"));
+    ++lines;
+  }
+  // Every frame the host received was generated, and so has its truth line (the suit may have streamed a few more
+  // before it was stopped).
+  EXPECT_GE(lines, received);
+  EXPECT_GT(lines, 200u);
+}
+
+TEST_F(Cli, SimRefusesATruthFileItCannotWrite) {
+  ChildProcess sim(kImucap,
+                   {"sim", "--motion", "builtin:idle", "--truth", (dir_ / "no-such-dir" / "truth.jsonl").string(),
+                    "--no-broadcast", "--discovery-port", std::to_string(port_), "--no-flash", "--duration", "2"},
+                   dir_, "sim");
+  const auto code = sim.wait(10s);
+  ASSERT_TRUE(code);
+  EXPECT_EQ(*code, 1) << sim.err();
+  EXPECT_NE(sim.err().find("cannot write the truth file"), std::string::npos) << sim.err();
 }
 
 }  // namespace
