@@ -179,6 +179,15 @@ Result<BodyMotion> BodyMotion::fromSpec(std::string_view spec, const BodyMotionP
 std::optional<GestureState> BodyMotion::gestureOf(body::Side side, double t_s) const {
   std::optional<GestureState> state = track_->gesture(side, t_s);
   if (state || !default_gestures_) return state;
+  // A clip that carries this hand's fingers moves them itself: no named gesture is shown.
+  const body::NodeMask driven = track_->driven();
+  bool fingers_driven = true;
+  for (std::size_t f = 0; f < body::kFingerCount; ++f) {
+    for (std::size_t j = 0; j < body::kPhalanxCount; ++j) {
+      fingers_driven = fingers_driven && driven.test(body::index(body::fingerNode(side, static_cast<body::Finger>(f), j)));
+    }
+  }
+  if (fingers_driven) return std::nullopt;
   state = default_gestures_->state(side, t_s);
   if (routine_) {
     // After the routine the motion's gestures fade in from the routine's flat hands.

@@ -2,6 +2,8 @@
 
 #include "imucap/sim/body_motion.hpp"
 
+#include "imucap/body/bvh.hpp"
+#include "imucap/body/bvh_export.hpp"
 #include "imucap/body/kinematics.hpp"
 #include "imucap/protocol/units.hpp"
 
@@ -219,6 +221,41 @@ TEST(BodyMotion, TheWalkClipLoopsWithoutJumps) {
   EXPECT_LT(peak_acc, 40.0) << "m/s^2";
   EXPECT_LT(radToDeg(peak_rate), 1500.0) << "deg/s";
   EXPECT_LT(peak_step, 0.02) << "the pelvis moved more than 2 cm in 5 ms (4 m/s)";
+}
+
+TEST(BodyMotion, AClipThatCarriesFingersShowsThemAndNoNamedGestures) {
+  // A clip of our own skeleton (as a solved session exports it), with every finger curled by 40 deg at each joint:
+  // the fingers follow the clip, and the truth claims no named gesture for hands it does not shape.
+  const body::Skeleton skeleton(*body::BodyProfile::fromHeight(1.75));
+  body::BvhWriter writer(skeleton);
+  const Quat q_world_body = body::bodyToWorld(0.5 * kPi);
+  body::SegmentOrientations q{};
+  for (std::size_t n = 0; n < body::kNodeCount; ++n) {
+    const body::NodeId node = body::nodeAt(n);
+    const Quat rest = body::Skeleton::restOrientation(body::RestPose::TPose, node);
+    if (body::kindOf(node) != body::SegmentKind::Phalanx) {
+      q[n] = q_world_body * rest;
+      continue;
+    }
+    const body::NodeId parent = *body::parentOf(node);
+    const Quat rest_parent = body::Skeleton::restOrientation(body::RestPose::TPose, parent);
+    q[n] = q[body::index(parent)] * rest_parent.inverse() * rest * Quat::fromAxisAngle(Vec3::UnitX(), degToRad(40.0));
+  }
+  for (int k = 0; k < 60; ++k) writer.addFrame(q, Vec3(0.0, 0.0, 1.0));
+  auto text = body::formatBvh(writer.clip());
+  ASSERT_TRUE(text) << text.error().message;
+  auto motion = BodyMotion::fromBvhText(*text, BodyMotionParams{});
+  ASSERT_TRUE(motion) << motion.error().message;
+  const BodyTruth truth = motion->truth(1.0);
+  EXPECT_FALSE(truth.gestures[0].has_value());
+  EXPECT_FALSE(truth.gestures[1].has_value());
+  // Each finger joint is bent as the clip says: the relative turn of a middle phalanx to its proximal is 40 deg.
+  for (const body::Side side : {body::Side::Left, body::Side::Right}) {
+    const std::size_t proximal = body::index(body::fingerNode(side, body::Finger::Index, 0));
+    const std::size_t middle = body::index(body::fingerNode(side, body::Finger::Index, 1));
+    const double bend = radToDeg(truth.q_world_segment[proximal].angleTo(truth.q_world_segment[middle]));
+    EXPECT_NEAR(bend, 40.0, 1.0);
+  }
 }
 
 TEST(BodyMotion, BadSpecsGiveClearErrors) {
