@@ -3,6 +3,7 @@
 #include "app_context.hpp"
 #include "sim_eval.hpp"
 
+#include "imucap/body/configuration.hpp"
 #include "imucap/body/topology.hpp"
 
 #include <nlohmann/json.hpp>
@@ -19,6 +20,10 @@ void printText(const SimEvalReport& r, const SimEvalOptions& o) {
   std::printf("imucap eval sim: motion %s, seed %llu, %u Hz, error model %s, %.1f s scored (%zu frames)\n",
               r.motion.c_str(), static_cast<unsigned long long>(o.seed), o.rate_hz,
               std::string(sim::toString(o.sensor.error_model)).c_str(), r.scored_s, r.frames);
+  std::printf("configuration %s: %zu nodes fitted, %zu segments scored (%zu joints, %zu fingertips, %zu hands, "
+              "root %s); undriven segments within %.3f deg of the neutral rule\n",
+              r.config.c_str(), r.driven.count(), r.scored_segments, r.scored_joints, r.scored_fingertips,
+              r.scored_hands, r.root_scored ? "scored" : "not scored", r.undriven_max_deviation_deg);
   for (const StepReport& s : r.calibration) {
     std::printf("  calibration %-5s %s: %s\n", s.step.c_str(), s.ok ? "done" : "FAILED", s.message.c_str());
   }
@@ -26,20 +31,45 @@ void printText(const SimEvalReport& r, const SimEvalOptions& o) {
               o.remove_heading ? ", removed before scoring" : ", not removed");
   std::printf("\n%-24s %14s %16s\n", "segment", "orientation", "joint angle");
   for (std::size_t n = 0; n < body::kNodeCount; ++n) {
-    std::printf("%-24s %10.2f deg %12.2f deg\n", std::string(body::nodeName(body::nodeAt(n))).c_str(),
-                r.segment_rms_deg[n], r.joint_rms_deg[n]);
+    const std::string name(body::nodeName(body::nodeAt(n)));
+    if (!r.driven.test(n)) {
+      std::printf("%-24s %14s\n", name.c_str(), "not driven");
+    } else if (!r.joint_scored[n]) {
+      std::printf("%-24s %10.2f deg %16s\n", name.c_str(), r.segment_rms_deg[n], "-");
+    } else {
+      std::printf("%-24s %10.2f deg %12.2f deg\n", name.c_str(), r.segment_rms_deg[n], r.joint_rms_deg[n]);
+    }
   }
+  // Counts of what each line covers; a line with nothing to score says so.
+  std::size_t body_segments = 0, hand_segments = 0, phalanges = 0, body_joints = 0, finger_joints = 0;
+  for (std::size_t n = 0; n < body::kNodeCount; ++n) {
+    const body::NodeId node = body::nodeAt(n);
+    const bool phalanx = body::kindOf(node) == body::SegmentKind::Phalanx;
+    if (r.driven.test(n)) ++(phalanx ? phalanges : (body::isBodyNode(node) ? body_segments : hand_segments));
+    if (r.joint_scored[n]) ++(phalanx ? finger_joints : body_joints);
+  }
+  const auto line = [](const char* label, std::size_t count, double value, const char* unit, const char* note) {
+    if (count == 0) {
+      std::printf("%-15s %12s\n", label, "not scored");
+    } else {
+      std::printf("%-15s %8.*f %s%s\n", label, unit[0] == 'm' ? 1 : 2, value, unit, note);
+    }
+  };
   std::printf("\nRMS                          target\n");
-  std::printf("body segments   %8.2f deg   <= 2 deg\n", r.body_segment_rms_deg);
-  std::printf("hands           %8.2f deg\n", r.hand_segment_rms_deg);
-  std::printf("phalanges       %8.2f deg\n", r.finger_segment_rms_deg);
-  std::printf("body joints     %8.2f deg\n", r.body_joint_rms_deg);
-  std::printf("finger joints   %8.2f deg   <= 3 deg\n", r.finger_joint_rms_deg);
-  std::printf("fingertips      %8.1f mm    <= 10 mm (relative to the wrist)\n", r.fingertip_rms_mm);
-  std::printf("hands           %8.1f mm    (wrist relative to the pelvis joint)\n", r.hand_rms_mm);
-  std::printf("root            %8.1f mm    (pelvis joint in the world)\n", r.root_rms_mm);
-  std::printf("gestures        %8.1f %%     of %zu held-gesture frames labelled as the truth\n",
-              100.0 * r.gesture_agreement, r.gesture_frames);
+  line("body segments", body_segments, r.body_segment_rms_deg, "deg", "    <= 2 deg");
+  line("hands", hand_segments, r.hand_segment_rms_deg, "deg", "");
+  line("phalanges", phalanges, r.finger_segment_rms_deg, "deg", "");
+  line("body joints", body_joints, r.body_joint_rms_deg, "deg", "");
+  line("finger joints", finger_joints, r.finger_joint_rms_deg, "deg", "    <= 3 deg");
+  line("fingertips", r.scored_fingertips, r.fingertip_rms_mm, "mm", "     <= 10 mm (relative to the wrist)");
+  line("hands", r.scored_hands, r.hand_rms_mm, "mm", "     (wrist relative to the pelvis joint)");
+  line("root", r.root_scored ? 1 : 0, r.root_rms_mm, "mm", "     (pelvis joint in the world)");
+  if (r.gesture_frames == 0) {
+    std::printf("%-15s %12s\n", "gestures", "not scored");
+  } else {
+    std::printf("gestures        %8.1f %%     of %zu held-gesture frames labelled as the truth\n",
+                100.0 * r.gesture_agreement, r.gesture_frames);
+  }
 }
 
 void printJson(const SimEvalReport& r, const SimEvalOptions& o) {
@@ -48,6 +78,14 @@ void printJson(const SimEvalReport& r, const SimEvalOptions& o) {
   j["seed"] = o.seed;
   j["rate_hz"] = o.rate_hz;
   j["error_model"] = std::string(sim::toString(o.sensor.error_model));
+  j["config"] = r.config;
+  j["nodes_fitted"] = r.driven.count();
+  j["scored_segments"] = r.scored_segments;
+  j["scored_joints"] = r.scored_joints;
+  j["scored_fingertips"] = r.scored_fingertips;
+  j["scored_hands"] = r.scored_hands;
+  j["root_scored"] = r.root_scored;
+  j["undriven_max_deviation_deg"] = r.undriven_max_deviation_deg;
   j["scored_s"] = r.scored_s;
   j["frames"] = r.frames;
   j["heading_offset_deg"] = r.heading_offset_deg;
@@ -67,8 +105,11 @@ void printJson(const SimEvalReport& r, const SimEvalOptions& o) {
   j["gesture_frames"] = r.gesture_frames;
   nlohmann::ordered_json segments = nlohmann::ordered_json::object();
   for (std::size_t n = 0; n < body::kNodeCount; ++n) {
-    segments[std::string(body::nodeName(body::nodeAt(n)))] = {{"orientation_rms_deg", r.segment_rms_deg[n]},
-                                                              {"joint_rms_deg", r.joint_rms_deg[n]}};
+    // Only the driven segments; a joint angle only where the parent is driven too.
+    if (!r.driven.test(n)) continue;
+    nlohmann::ordered_json seg = {{"orientation_rms_deg", r.segment_rms_deg[n]}};
+    seg["joint_rms_deg"] = r.joint_scored[n] ? nlohmann::ordered_json(r.joint_rms_deg[n]) : nlohmann::ordered_json();
+    segments[std::string(body::nodeName(body::nodeAt(n)))] = seg;
   }
   j["segments"] = segments;
   std::printf("%s\n", j.dump().c_str());
@@ -76,6 +117,7 @@ void printJson(const SimEvalReport& r, const SimEvalOptions& o) {
 
 struct EvalSimCli {
   SimEvalOptions options;
+  std::string config = "full";
   std::string error_model = "default";
   bool keep_heading = false;
   bool json = false;
@@ -105,6 +147,13 @@ int runEvalSim(const EvalSimCli& cli) {
   SimEvalOptions o = cli.options;
   o.sensor.error_model = cli.error_model == "off" ? sim::ErrorModel::Off : sim::ErrorModel::Default;
   o.remove_heading = !cli.keep_heading;
+  auto nodes = body::parseSuitConfiguration(cli.config);
+  if (!nodes) {
+    std::fprintf(stderr, "imucap eval sim: --config: %s\n", nodes.error().message.c_str());
+    return kExitUsage;
+  }
+  o.nodes = *nodes;
+  o.config = cli.config;
   auto report = runSimEval(o);
   if (!report) {
     std::fprintf(stderr, "imucap eval sim: %s\n", report.error().message.c_str());
@@ -154,6 +203,10 @@ void addEvalSimCommand(CLI::App& app, AppContext& ctx) {
   cmd->add_option("--error-model", cli->error_model, "Sensor errors: default (ICM-20948 datasheet figures) or off")
       ->capture_default_str()
       ->check(CLI::IsMember({"default", "off"}));
+  cmd->add_option("--config", cli->config,
+                  "Suit configuration: full, upper, lower, hands, left-hand, right-hand, or a comma-separated list "
+                  "of node names; only those channels are present and only the segments they drive are scored")
+      ->capture_default_str();
   cmd->add_flag("--keep-heading", cli->keep_heading, "Do not remove the global heading offset before scoring");
   cmd->add_flag("--json", cli->json, "One JSON object instead of the table");
   cmd->add_flag("--check", cli->check,

@@ -2,6 +2,8 @@
 
 #include "app_context.hpp"
 
+#include "imucap/body/configuration.hpp"
+#include "imucap/body/sensor_map.hpp"
 #include "imucap/sim/body_motion.hpp"
 #include "imucap/sim/simulated_suit.hpp"
 #include "imucap/sim/truth_file.hpp"
@@ -10,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <bit>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -52,6 +55,7 @@ struct SimOptions {
   std::string error_model = "default";
   bool calibration = false;          ///< the calibration routine in front of the motion
   std::vector<std::string> magnets;  ///< X,Y,Z[,MX,MY,MZ]
+  std::string config = "full";       ///< suit configuration: a name or a node list (body/configuration.hpp)
 };
 
 /// "X,Y,Z" (metres) or "X,Y,Z,MX,MY,MZ" (moment in A m^2; default 0,0,1): a ferrous object as a dipole.
@@ -200,6 +204,10 @@ sim::SuitParams toParams(const SimOptions& o) {
   if (o.disconnect) p.faults.disconnect_after_s = o.disconnect_after_s;
   p.faults.restart_delay_s = o.restart_delay_s;
   p.sensor.error_model = o.error_model == "off" ? sim::ErrorModel::Off : sim::ErrorModel::Default;
+  // The fitted channels: the configuration's nodes through the suit's wiring (checked by the option's validator).
+  if (auto nodes = body::parseSuitConfiguration(o.config)) {
+    p.fitted_mask = body::SensorMap::defaultMap().channelMask(*nodes);
+  }
   return p;
 }
 
@@ -291,9 +299,11 @@ int runSim(AppContext& ctx, const SimOptions& options) {
     std::fprintf(stderr, "imucap sim: %s\n", s.error().describe().c_str());
     return s.error().code == ErrorCode::InvalidArgument ? kExitUsage : kExitFailure;
   }
-  std::fprintf(stderr, "imucap sim: suit 0x%llX \"%s\" on UDP port %u, %u Hz, motion %s, flash %s; Ctrl-C to stop\n",
+  std::fprintf(stderr,
+               "imucap sim: suit 0x%llX \"%s\" on UDP port %u, %u Hz, motion %s, configuration %s (%d nodes), "
+               "flash %s; Ctrl-C to stop\n",
                static_cast<unsigned long long>(params.device_id), params.name.c_str(), suit.devicePort(),
-               options.rate_hz, options.motion.c_str(),
+               options.rate_hz, options.motion.c_str(), options.config.c_str(), std::popcount(params.fitted_mask),
                params.flash_file.empty() ? "in memory" : params.flash_file.c_str());
 
   const bool tty = ::isatty(STDERR_FILENO) == 1;
@@ -446,6 +456,17 @@ void addSimCommand(CLI::App& app, AppContext& ctx) {
             return parseMagnet(text, d);
           },
           "X,Y,Z[,MX,MY,MZ]"));
+
+  cmd->add_option("--config", options->config,
+                  "Suit configuration: full, upper, lower, hands, left-hand, right-hand, or a comma-separated list "
+                  "of node names (docs/body.md); only those sensors are fitted (announce, status, frames)")
+      ->capture_default_str()
+      ->check(CLI::Validator(
+          [](std::string& text) {
+            auto nodes = body::parseSuitConfiguration(text);
+            return nodes ? std::string{} : nodes.error().message;
+          },
+          "NAME|NODES"));
 
   cmd->callback([&ctx, options] { ctx.action = [&ctx, options] { return runSim(ctx, *options); }; });
 }

@@ -1,10 +1,13 @@
 #include "sim_eval.hpp"
 
+#include "imucap/body/kinematics.hpp"
+#include "imucap/body/sensor_map.hpp"
 #include "imucap/runtime/solver.hpp"
 #include "imucap/sim/body_motion.hpp"
 #include "imucap/sim/frame_generator.hpp"
 #include "imucap/sim/performances.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <optional>
@@ -66,40 +69,89 @@ struct Rms {
   double value() const { return n == 0 ? 0.0 : std::sqrt(sq / static_cast<double>(n)); }
 };
 
-void score(const std::vector<ScoredFrame>& frames, bool remove_heading, SimEvalReport& r) {
-  // One heading offset for the whole run: the circular mean over every body segment and frame.
+/// Every segment on the way from the pelvis to `node` (both included) is in `mask`.
+bool chainDriven(const body::NodeMask& mask, NodeId node) {
+  for (std::optional<NodeId> n = node; n; n = body::parentOf(*n)) {
+    if (!mask.test(body::index(*n))) return false;
+  }
+  return true;
+}
+
+void score(const std::vector<ScoredFrame>& frames, bool remove_heading, const body::NodeMask& driven,
+           SimEvalReport& r) {
+  // One heading offset for the whole run: the circular mean over the driven body segments (or, without any, every
+  // driven segment) and frames.
+  body::NodeMask heading_nodes;
+  for (std::size_t n = 0; n < body::kBodyNodeCount; ++n) heading_nodes.set(n, driven.test(n));
+  if (heading_nodes.none()) heading_nodes = driven;
   double c = 0.0;
   double s = 0.0;
   for (const ScoredFrame& f : frames) {
-    for (std::size_t n = 0; n < body::kBodyNodeCount; ++n) {
+    for (std::size_t n = 0; n < body::kNodeCount; ++n) {
+      if (!heading_nodes.test(n)) continue;
       const double h = headingDifference(f.q_true[n], f.q_est[n]);
       c += std::cos(h);
       s += std::sin(h);
     }
   }
-  const double offset_rad = frames.empty() ? 0.0 : std::atan2(s, c);
+  const double offset_rad = frames.empty() || heading_nodes.none() ? 0.0 : std::atan2(s, c);
   r.heading_offset_deg = radToDeg(offset_rad);
   const Quat fix = remove_heading ? Quat::fromAxisAngle(Vec3::UnitZ(), offset_rad) : Quat::identity();
+
+  // What can be scored in this configuration.
+  r.driven = driven;
+  r.scored_segments = driven.count();
+  r.scored_joints = 0;
+  for (std::size_t n = 1; n < body::kNodeCount; ++n) {
+    const std::size_t p = body::index(*body::parentOf(body::nodeAt(n)));
+    r.joint_scored[n] = driven.test(n) && driven.test(p);
+    if (r.joint_scored[n]) ++r.scored_joints;
+  }
+  std::array<bool, 10> tip_scored{};
+  std::array<bool, 2> hand_scored{};
+  r.scored_fingertips = 0;
+  r.scored_hands = 0;
+  for (std::size_t h = 0; h < 2; ++h) {
+    const Side side = kSides[h];
+    for (std::size_t fi = 0; fi < body::kFingerCount; ++fi) {
+      const NodeId tip = body::fingerNode(side, static_cast<body::Finger>(fi), 2);
+      bool ok = true;
+      for (std::optional<NodeId> n = tip; n && *n != body::handOf(side); n = body::parentOf(*n)) {
+        ok = ok && driven.test(body::index(*n));
+      }
+      tip_scored[h * 5 + fi] = ok && driven.test(body::index(body::handOf(side)));
+      if (tip_scored[h * 5 + fi]) ++r.scored_fingertips;
+    }
+    hand_scored[h] = chainDriven(driven, body::handOf(side));
+    if (hand_scored[h]) ++r.scored_hands;
+  }
+  r.root_scored = true;
+  for (const NodeId n : {NodeId::LeftFoot, NodeId::RightFoot}) r.root_scored = r.root_scored && chainDriven(driven, n);
 
   std::array<Rms, body::kNodeCount> segment{};
   std::array<Rms, body::kNodeCount> joint{};
   Rms body_segments, hand_segments, finger_segments, body_joints, finger_joints, tips, hands, root;
   for (const ScoredFrame& f : frames) {
     for (std::size_t n = 0; n < body::kNodeCount; ++n) {
+      if (!driven.test(n)) continue;
       const NodeId node = body::nodeAt(n);
       const double e = radToDeg(f.q_true[n].angleTo(fix * f.q_est[n]));
       segment[n].add(e);
       const bool phalanx = body::kindOf(node) == body::SegmentKind::Phalanx;
       (phalanx ? finger_segments : (n < body::kBodyNodeCount ? body_segments : hand_segments)).add(e);
-      if (n == 0) continue;
+      if (!r.joint_scored[n]) continue;
       const std::size_t p = body::index(*body::parentOf(node));
       const double j = radToDeg((f.q_true[p].inverse() * f.q_true[n]).angleTo(f.q_est[p].inverse() * f.q_est[n]));
       joint[n].add(j);
       (phalanx ? finger_joints : body_joints).add(j);
     }
-    for (std::size_t i = 0; i < 10; ++i) tips.add(1e3 * (f.tip_true[i] - fix * f.tip_est[i]).norm());
-    for (std::size_t h = 0; h < 2; ++h) hands.add(1e3 * (f.hand_true[h] - fix * f.hand_est[h]).norm());
-    root.add(1e3 * (f.root_true - f.root_est).norm());
+    for (std::size_t i = 0; i < 10; ++i) {
+      if (tip_scored[i]) tips.add(1e3 * (f.tip_true[i] - fix * f.tip_est[i]).norm());
+    }
+    for (std::size_t h = 0; h < 2; ++h) {
+      if (hand_scored[h]) hands.add(1e3 * (f.hand_true[h] - fix * f.hand_est[h]).norm());
+    }
+    if (r.root_scored) root.add(1e3 * (f.root_true - f.root_est).norm());
   }
   for (std::size_t n = 0; n < body::kNodeCount; ++n) {
     r.segment_rms_deg[n] = segment[n].value();
@@ -120,6 +172,14 @@ void score(const std::vector<ScoredFrame>& frames, bool remove_heading, SimEvalR
   std::size_t counted = 0;
   const double hold_s = 0.5;
   for (std::size_t h = 0; h < 2; ++h) {
+    // Only a fitted glove: every phalanx and the back of the hand.
+    bool glove = driven.test(body::index(body::handOf(kSides[h])));
+    for (std::size_t fi = 0; fi < body::kFingerCount; ++fi) {
+      for (std::size_t j = 0; j < body::kPhalanxCount; ++j) {
+        glove = glove && driven.test(body::index(body::fingerNode(kSides[h], static_cast<body::Finger>(fi), j)));
+      }
+    }
+    if (!glove) continue;
     double held_since = -1.0;
     std::optional<sim::HandGesture> held;
     for (const ScoredFrame& f : frames) {
@@ -187,6 +247,8 @@ Result<SimEvalReport> runSimEval(const SimEvalOptions& o) {
 
   SimEvalReport report;
   report.motion = o.motion;
+  report.config = o.config;
+  const std::uint64_t channel_mask = body::SensorMap::defaultMap().channelMask(o.nodes);
   std::vector<ScoredFrame> frames;
   frames.reserve(static_cast<std::size_t>(o.duration_s * o.rate_hz) + 1);
   auto frame = std::make_unique<protocol::DataFrame>();
@@ -206,7 +268,7 @@ Result<SimEvalReport> runSimEval(const SimEvalOptions& o) {
       last_phase = CalibrationPhase::Idle;
       ++next_step;
     }
-    generator.build(t_us, protocol::kAllChannelsMask, static_cast<double>(o.rate_hz), *frame);
+    generator.build(t_us, channel_mask, static_cast<double>(o.rate_hz), *frame);
     frame->session_id = 1;
     frame->sequence = static_cast<std::uint32_t>(k);
     (*solver)->solve(*frame, *snap);
@@ -218,6 +280,20 @@ Result<SimEvalReport> runSimEval(const SimEvalOptions& o) {
     last_phase = phase;
     if (t_s < score_start_s) continue;
 
+    // Undriven segments: how far the solved pose is from the documented rule applied to the driven ones.
+    if (o.nodes != body::allNodesMask()) {
+      body::PartialOrientations given{};
+      for (std::size_t n = 0; n < body::kNodeCount; ++n) {
+        if (o.nodes.test(n)) given[n] = snap->segments[n].q_world_segment;
+      }
+      const body::SegmentOrientations rule = body::completeOrientations(given, sp.undriven);
+      for (std::size_t n = 0; n < body::kNodeCount; ++n) {
+        if (o.nodes.test(n)) continue;
+        report.undriven_max_deviation_deg =
+            std::max(report.undriven_max_deviation_deg,
+                     radToDeg(rule[n].angleTo(snap->segments[n].q_world_segment)));
+      }
+    }
     const sim::BodyTruth truth = truth_motion->truth(t_s);
     ScoredFrame f;
     f.t_s = t_s;
@@ -244,7 +320,7 @@ Result<SimEvalReport> runSimEval(const SimEvalOptions& o) {
   }
   report.frames = frames.size();
   report.scored_s = static_cast<double>(frames.size()) / static_cast<double>(o.rate_hz);
-  score(frames, o.remove_heading, report);
+  score(frames, o.remove_heading, o.nodes, report);
   return report;
 }
 

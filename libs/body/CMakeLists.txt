@@ -2,6 +2,7 @@ imucap_add_library(body
   SOURCES
     src/topology.cpp
     src/sensor_map.cpp
+    src/configuration.cpp
     src/profile.cpp
     src/skeleton.cpp
     src/kinematics.cpp
@@ -16,6 +17,7 @@ imucap_add_library(body
 imucap_add_test(body_tests
   SOURCES
     tests/topology_test.cpp
+    tests/configuration_test.cpp
     tests/kinematics_test.cpp
     tests/alignment_test.cpp
     tests/bvh_test.cpp

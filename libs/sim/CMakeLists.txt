@@ -46,6 +46,7 @@ imucap_add_test(sim_tests
     tests/test_host.cpp
     tests/suit_session_test.cpp
     tests/suit_faults_test.cpp
+    tests/suit_configuration_test.cpp
     tests/suit_body_motion_test.cpp
     tests/performance_test.cpp
   DEPS imucap::sim

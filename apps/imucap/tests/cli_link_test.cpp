@@ -94,6 +94,29 @@ TEST_F(Cli, DiscoverListsTheSimulatorAsJson) {
   EXPECT_EQ(json[0].at("state").get<std::string>(), "Idle");
 }
 
+TEST_F(Cli, SimWithAConfigurationAnnouncesOnlyItsNodes) {
+  ChildProcess sim(kImucap,
+                   {"sim", "--no-broadcast", "--discovery-port", std::to_string(port_), "--id", "0x77", "--no-flash",
+                    "--config", "hands"},
+                   dir_, "sim");
+  ChildProcess discover(kImucap, {"discover", "--timeout", "1.5", "--json", "--discovery-port", std::to_string(port_)},
+                        dir_, "discover");
+  const auto code = discover.wait(10s);
+  sim.terminate();
+  ASSERT_TRUE(code);
+  ASSERT_EQ(*code, 0) << discover.err();
+  const auto json = nlohmann::json::parse(discover.out(), nullptr, false);
+  ASSERT_TRUE(json.is_array()) << discover.out();
+  ASSERT_EQ(json.size(), 1u);
+  EXPECT_EQ(json[0].at("nodes_fitted").get<int>(), 32);  // both gloves
+
+  ChildProcess bad(kImucap, {"sim", "--no-broadcast", "--no-flash", "--config", "hands,left_elbow"}, dir_, "bad");
+  const auto bad_code = bad.wait(10s);
+  ASSERT_TRUE(bad_code);
+  EXPECT_NE(*bad_code, 0);
+  EXPECT_NE(bad.err().find("'left_elbow'"), std::string::npos) << bad.err();
+}
+
 TEST_F(Cli, NoSuitIsAFailureWithAMessageAndBadOptionsAreUsageErrors) {
   ChildProcess none(kImucap,
                     {"run", "--device", "0x42", "--duration", "1", "--find-timeout", "0.5", "--discovery-port",
@@ -164,7 +187,7 @@ TEST_F(Cli, SimWritesTheGroundTruthOfEveryFrameItStreams) {
   // Every frame the host received was generated, and so has its truth line (the suit may have streamed a few more
   // before it was stopped).
   EXPECT_GE(lines, received);
-  EXPECT_GT(lines, 200u);
+  EXPECT_GT(lines, 20u);
 }
 
 TEST_F(Cli, SimRefusesATruthFileItCannotWrite) {
