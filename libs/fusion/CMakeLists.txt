@@ -14,6 +14,12 @@ imucap_add_library(fusion
 # branch.
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   target_compile_options(imucap_fusion PRIVATE -fno-math-errno)
+  # The calibration fits and the filter are fixed-size Eigen algebra that runs about a hundred times slower
+  # unoptimised: a debug or sanitizer build (-O0) would spend minutes in one Mag step. They are optimised in every
+  # build; the sanitizers still check them.
+  if(CMAKE_BUILD_TYPE STREQUAL "Debug")
+    set_source_files_properties(src/calibration_fit.cpp src/orientation_filter.cpp PROPERTIES COMPILE_OPTIONS -O2)
+  endif()
 endif()
 
 # imucap::fusion_eval: reading BROAD trials (HDF5) and scoring the filters on them (the I/O stays out of fusion).
