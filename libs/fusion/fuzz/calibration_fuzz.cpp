@@ -1,5 +1,6 @@
 // libFuzzer target: decodeCalibration() on arbitrary bytes (the blob comes from the suit's flash). It must never
-// crash or throw, and a blob it accepts must re-encode to the very same bytes and decode back to an equal value.
+// crash or throw, and a blob it accepts must re-encode (to the very same bytes when it has the current version)
+// and decode back to an equal value.
 // The input is tried as it is, and once more with its CRC recomputed so that the field checks get exercised.
 #include "imucap/fusion/calibration.hpp"
 
@@ -20,7 +21,12 @@ void check(std::span<const std::uint8_t> blob) {
   if (!cal->mag_matrix.allFinite() || !std::isfinite(cal->mag_fit_coverage)) std::abort();
   const std::vector<std::uint8_t> again = encodeCalibration(*cal);
   if (again.size() > kMaxCalibrationBlobSize) std::abort();
-  if (!std::equal(again.begin(), again.end(), blob.begin(), blob.end())) std::abort();
+  // A blob of the current version re-encodes to the very same bytes; an older one (version 1, without the
+  // gyroscope matrix) to the current layout, which must decode to the same value.
+  const unsigned version = static_cast<unsigned>(blob[4]) | (static_cast<unsigned>(blob[5]) << 8);
+  if (version == kCalibrationVersion && !std::equal(again.begin(), again.end(), blob.begin(), blob.end())) {
+    std::abort();
+  }
   auto back = decodeCalibration(again);
   if (!back || !(*back == *cal)) std::abort();
 }
