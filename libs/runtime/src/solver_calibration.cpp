@@ -38,8 +38,6 @@ void CalibrationRun::start(CalibrationStep step, double duration_s) {
   copyText(message_, fmt::format("{} ({:.0f} s)", instruction(step), duration_s));
   node_of_channel_.fill(-1);
   for (auto& s : samples_) s.clear();
-  for (auto& f : fields_) f.clear();
-  for (auto& t : field_times_) t.clear();
   for (auto& k : kept_) k.clear();
   pose_.clear();
   headless_.reset();
@@ -66,8 +64,6 @@ fusion::ImuSample KeptSample::sample() const {
 
 void CalibrationRun::releaseSamples() {
   for (auto& s : samples_) std::vector<fusion::ImuSample>().swap(s);
-  for (auto& f : fields_) std::vector<Vec3>().swap(f);
-  for (auto& t : field_times_) std::vector<double>().swap(t);
   for (auto& k : kept_) std::vector<KeptSample>().swap(k);
   pose_.clear();
 }
@@ -93,10 +89,6 @@ void CalibrationRun::add(const StepInput& in) {
       break;
     case CalibrationStep::Mag:
       kept_[in.channel].emplace_back(frame_t_s_, *in.raw);
-      if (in.raw->has_mag) {
-        fields_[in.channel].push_back(in.raw->mag_uT);
-        field_times_[in.channel].push_back(frame_t_s_);
-      }
       break;
     case CalibrationStep::TPose:
     case CalibrationStep::NPose:
@@ -193,11 +185,12 @@ std::optional<CalibrationRun::Outcome> CalibrationRun::finishGyro(
   return outcome;
 }
 
-void CalibrationRun::fitSensitivity(std::size_t c, const SolverParams& params, fusion::SensorCalibration& cal,
+void CalibrationRun::fitSensitivity(std::size_t c, std::span<const fusion::TimedField> raw_fields,
+                                    const SolverParams& params, fusion::SensorCalibration& cal,
                                     SensitivityTally& tally) const {
-  std::vector<fusion::TimedField> fields(fields_[c].size());
+  std::vector<fusion::TimedField> fields(raw_fields.size());
   for (std::size_t i = 0; i < fields.size(); ++i) {
-    fields[i] = {field_times_[c][i], cal.mag_matrix * (fields_[c][i] - cal.mag_offset_uT)};
+    fields[i] = {raw_fields[i].t_s, cal.mag_matrix * (raw_fields[i].field - cal.mag_offset_uT)};
   }
   std::vector<fusion::TimedRate> rates(kept_[c].size());
   for (std::size_t i = 0; i < rates.size(); ++i) {
@@ -221,9 +214,19 @@ std::optional<CalibrationRun::Outcome> CalibrationRun::finishMag(
   std::size_t failed = 0;
   std::string first_failure;
   double worst_residual = 0.0;
+  std::vector<fusion::TimedField> timed;
+  std::vector<Vec3> raw;
   for (std::size_t c = 0; c < kNodeCount; ++c) {
-    if (fields_[c].empty()) continue;
-    auto fit = fusion::fitMagnetometer(fields_[c], params.mag_fit);
+    // The new magnetometer samples of the step, with their suit times.
+    timed.clear();
+    raw.clear();
+    for (const KeptSample& k : kept_[c]) {
+      if (!k.has_mag) continue;
+      timed.push_back({k.t_s, k.sample().mag_uT});
+      raw.push_back(timed.back().field);
+    }
+    if (raw.empty()) continue;
+    auto fit = fusion::fitMagnetometer(raw, params.mag_fit);
     if (!fit) {
       if (failed++ == 0) first_failure = channelName(c, node_of_channel_[c]) + ": " + fit.error().message;
       continue;
@@ -236,7 +239,7 @@ std::optional<CalibrationRun::Outcome> CalibrationRun::finishMag(
     cal.mag_fit_coverage = fit->coverage;
     cal.flags |= fusion::SensorCalibration::kMagSoftHardIron;
     worst_residual = std::max(worst_residual, fit->residual);
-    if (params.fit_gyro_sensitivity) fitSensitivity(c, params, cal, sensitivity);
+    if (params.fit_gyro_sensitivity) fitSensitivity(c, timed, params, cal, sensitivity);
     outcome.channels.emplace_back(c, cal);
   }
   if (failed > 0) {

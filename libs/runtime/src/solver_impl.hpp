@@ -102,10 +102,11 @@ class CalibrationRun {
     double largest = 0.0;
     std::string first_refusal;
   };
-  /// The Mag step's gyroscope sensitivity fit on channel c, with the magnetometer calibration just fitted in `cal`;
+  /// The Mag step's gyroscope sensitivity fit on channel c (its raw field samples with their times), with the
+  /// magnetometer calibration just fitted in `cal`;
   /// on success it goes into `cal`, else `cal` keeps its matrix and the tally says why.
-  void fitSensitivity(std::size_t c, const SolverParams& params, fusion::SensorCalibration& cal,
-                      SensitivityTally& tally) const;
+  void fitSensitivity(std::size_t c, std::span<const fusion::TimedField> raw_fields, const SolverParams& params,
+                      fusion::SensorCalibration& cal, SensitivityTally& tally) const;
 
   CalibrationStep step_ = CalibrationStep::Gyro;
   CalibrationPhase phase_ = CalibrationPhase::Idle;
@@ -115,8 +116,6 @@ class CalibrationRun {
   float progress_ = 0.0f;
   char message_[kMessageSize]{};
   std::array<std::vector<fusion::ImuSample>, kNodeCount> samples_{};  ///< Gyro: raw samples per channel
-  std::array<std::vector<Vec3>, kNodeCount> fields_{};                ///< Mag: raw fields per channel ...
-  std::array<std::vector<double>, kNodeCount> field_times_{};         ///< ... their suit times
   std::array<std::vector<KeptSample>, kNodeCount> kept_{};            ///< Mag: every raw sample per channel
   double frame_t_s_ = 0.0;                                            ///< suit time of the frame being added
   std::array<std::int8_t, kNodeCount> node_of_channel_{};            ///< as seen during the step
