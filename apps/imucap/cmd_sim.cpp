@@ -45,7 +45,10 @@ struct SimOptions {
   double reorder = 0.0;
   double duplicate = 0.0;
   double corrupt = 0.0;
+  double burst = 0.0;
+  double burst_frames = sim::FaultParams{}.burst_frames;
   std::vector<std::string> dropouts;
+  std::vector<std::string> cuts;  ///< START:DURATION
   double disconnect_after_s = 0.0;
   bool disconnect = false;
   double restart_delay_s = sim::FaultParams{}.restart_delay_s;
@@ -165,6 +168,23 @@ std::string parseDropout(const std::string& text, sim::NodeDropout& out) {
   return {};
 }
 
+/// "START:DURATION" seconds, for --cut; an error text, or "" when it parses.
+std::string parseCut(const std::string& text, sim::NetworkCut& out) {
+  const auto colon = text.find(':');
+  if (colon == std::string::npos) return "expected START:DURATION in seconds, e.g. 10:5";
+  const std::string_view all = text;
+  double start_s = 0.0;
+  double duration_s = 0.0;
+  if (!parseNumber(all.substr(0, colon), start_s) || !(start_s >= 0.0)) {
+    return "the start must be a number of seconds >= 0";
+  }
+  if (!parseNumber(all.substr(colon + 1), duration_s) || !(duration_s > 0.0)) {
+    return "the duration must be a number of seconds > 0";
+  }
+  out = sim::NetworkCut{start_s, duration_s};
+  return {};
+}
+
 std::string ratesText(const std::vector<std::uint16_t>& rates) {
   std::string text;
   for (const auto r : rates) text += (text.empty() ? "" : ", ") + std::to_string(r);
@@ -196,6 +216,13 @@ sim::SuitParams toParams(const SimOptions& o) {
   p.faults.reorder = o.reorder;
   p.faults.duplicate = o.duplicate;
   p.faults.corrupt = o.corrupt;
+  p.faults.burst = o.burst;
+  p.faults.burst_frames = o.burst_frames;
+  for (const auto& text : o.cuts) {
+    sim::NetworkCut cut;
+    parseCut(text, cut);  // checked by the option's validator
+    p.faults.cuts.push_back(cut);
+  }
   for (const auto& text : o.dropouts) {
     sim::NodeDropout d;
     parseDropout(text, d);  // checked by the option's validator
@@ -216,10 +243,11 @@ std::string statusLine(const sim::SimulatedSuit& suit, double elapsed_s) {
   std::string line = fmt::format("sim {:>7.1f} s  {:<9}  sessions {}  frames {}  datagrams {}", elapsed_s,
                                  stateText(suit.state()), c.sessions, c.frames_generated, c.datagrams_sent);
   const std::uint64_t faults = c.frames_dropped + c.frames_duplicated + c.frames_reordered + c.frames_corrupted;
-  if (faults != 0 || c.disconnects != 0) {
+  if (faults != 0 || c.disconnects != 0 || c.cuts != 0) {
     line += fmt::format("  lost {} dup {} reord {} corrupt {} disc {}", c.frames_dropped, c.frames_duplicated,
                         c.frames_reordered, c.frames_corrupted, c.disconnects);
   }
+  if (c.cuts != 0) line += fmt::format(" cut {} ({} frames)", c.cuts, c.frames_cut);
   return line;
 }
 
@@ -233,6 +261,8 @@ void printCounters(const sim::SuitCounters& c, bool json) {
       {"frames_reordered", c.frames_reordered},
       {"frames_corrupted", c.frames_corrupted},
       {"disconnects", c.disconnects},
+      {"cuts", c.cuts},
+      {"frames_cut", c.frames_cut},
       {"calibration_writes", c.calibration_writes},
       {"timing_slips", c.timing_slips},
   };
@@ -419,6 +449,21 @@ void addSimCommand(CLI::App& app, AppContext& ctx) {
       ->check(CLI::Range(0.0, 1.0));
   cmd->add_option("--corrupt", options->corrupt, "Probability that a frame has a byte flipped (CRC error)")
       ->check(CLI::Range(0.0, 1.0));
+  cmd->add_option("--burst", options->burst,
+                  "Probability per frame that a burst of lost frames starts (mean length: --burst-frames)")
+      ->check(CLI::Range(0.0, 1.0));
+  cmd->add_option("--burst-frames", options->burst_frames, "Mean length of a loss burst, frames")
+      ->capture_default_str()
+      ->check(CLI::Range(1.0, 1e6));
+  cmd->add_option("--cut", options->cuts,
+                  "Network cut: START s after the suit first streams, for DURATION s nothing goes out or comes in "
+                  "(repeatable)")
+      ->check(CLI::Validator(
+          [](std::string& text) {
+            sim::NetworkCut cut;
+            return parseCut(text, cut);
+          },
+          "START:DURATION"));
   cmd->add_option("--dropout", options->dropouts,
                   "Channel CH stops answering START s after streaming starts, for DURATION s (repeatable)")
       ->check(CLI::Validator(

@@ -35,13 +35,14 @@ Result<std::vector<AnnounceTarget>> resolveAnnounceTargets(const SuitParams& par
 }
 
 Announcer::Announcer(asio::io_context& io, asio::ip::udp::socket& socket, std::vector<AnnounceTarget> targets,
-                     Duration interval, protocol::Announce announce, Logger logger)
+                     Duration interval, protocol::Announce announce, Logger logger, const NetworkGate& gate)
     : socket_(socket),
       timer_(io),
       targets_(std::move(targets)),
       interval_(interval),
       announce_(std::move(announce)),
-      log_(std::move(logger)) {}
+      log_(std::move(logger)),
+      gate_(gate) {}
 
 void Announcer::start() {
   running_ = true;
@@ -66,6 +67,7 @@ void Announcer::arm() {
 }
 
 void Announcer::sendAll() {
+  if (gate_.cut) return;
   const std::vector<std::uint8_t> datagram = protocol::encode(announce_);
   for (auto& target : targets_) {
     std::error_code ec;

@@ -8,6 +8,7 @@
 #include "imucap/protocol/messages.hpp"
 #include "imucap/sim/simulated_suit.hpp"
 
+#include "network_gate.hpp"
 #include "sim_asio.hpp"
 
 #include <cstdint>
@@ -29,7 +30,7 @@ Result<std::vector<AnnounceTarget>> resolveAnnounceTargets(const SuitParams& par
 class Announcer {
  public:
   Announcer(asio::io_context& io, asio::ip::udp::socket& socket, std::vector<AnnounceTarget> targets,
-            Duration interval, protocol::Announce announce, Logger logger);
+            Duration interval, protocol::Announce announce, Logger logger, const NetworkGate& gate);
 
   void setState(protocol::DeviceState state) { announce_.state = state; }
   /// Announces now and then every interval (restarting the period).
@@ -46,6 +47,7 @@ class Announcer {
   Duration interval_;
   protocol::Announce announce_;
   Logger log_;
+  const NetworkGate& gate_;
   std::uint64_t generation_ = 0;
   bool running_ = false;
 };

@@ -67,6 +67,10 @@ void ControlConnection::send(const protocol::Message& message) {
 
 void ControlConnection::writeNext() {
   if (closed_) return;
+  if (params_.gate != nullptr && params_.gate->cut) {
+    writing_ = false;  // resume() writes the queue
+    return;
+  }
   if (queue_.empty()) {
     writing_ = false;
     if (closing_) closeSocket();
@@ -91,6 +95,10 @@ void ControlConnection::writeNext() {
 }
 
 void ControlConnection::readSome() {
+  if (params_.gate != nullptr && params_.gate->cut) {
+    read_paused_ = true;
+    return;
+  }
   auto self = shared_from_this();
   socket_.async_read_some(asio::buffer(rx_), [this, self](const std::error_code& ec, std::size_t n) { onRead(ec, n); });
 }
@@ -134,6 +142,15 @@ void ControlConnection::onRead(const std::error_code& ec, std::size_t n) {
     on_message_(message);
   }
   if (active_ && !closing_ && !closed_) readSome();
+}
+
+void ControlConnection::resume() {
+  if (closed_) return;
+  if (!writing_ && !queue_.empty()) writeNext();
+  if (read_paused_) {
+    read_paused_ = false;
+    if (active_ && !closing_) readSome();
+  }
 }
 
 void ControlConnection::armPing() {

@@ -12,6 +12,7 @@
 #include "imucap/protocol/codec.hpp"
 #include "imucap/protocol/messages.hpp"
 
+#include "network_gate.hpp"
 #include "sim_asio.hpp"
 
 #include <array>
@@ -31,6 +32,8 @@ class ControlConnection : public std::enable_shared_from_this<ControlConnection>
   struct Params {
     Duration keepalive_interval = std::chrono::milliseconds(500);
     Duration link_timeout = std::chrono::seconds(3);
+    /// While gate->cut, nothing is written or read (both wait in their buffers, as TCP's would); resume() goes on.
+    const NetworkGate* gate = nullptr;
   };
   /// Every decoded message but Ping and Pong (answered and consumed here).
   using MessageHandler = std::function<void(const protocol::Message&)>;
@@ -52,6 +55,8 @@ class ControlConnection : public std::enable_shared_from_this<ControlConnection>
   void closeWithGoodbye(protocol::GoodbyeReason reason, Duration linger, std::function<void()> closed = {});
   /// Closes at once, without Goodbye.
   void abort();
+  /// After a network cut: writes what was queued meanwhile and reads again.
+  void resume();
 
  private:
   void startSession();
@@ -80,6 +85,7 @@ class ControlConnection : public std::enable_shared_from_this<ControlConnection>
   bool closing_ = false;  ///< Goodbye queued; closes when the queue drains
   bool closed_ = false;
   bool writing_ = false;
+  bool read_paused_ = false;  ///< a read was due during a network cut
   std::deque<std::vector<std::uint8_t>> queue_;
   std::array<std::uint8_t, 4096> rx_{};
   protocol::StreamDecoder decoder_;

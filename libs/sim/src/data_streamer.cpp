@@ -14,13 +14,14 @@ Duration periodOf(unsigned rate_hz) {
 }  // namespace
 
 DataStreamer::DataStreamer(asio::io_context& io, asio::ip::udp::socket& socket, const SuitParams& params,
-                           CounterBoard& counters, Logger logger, SteadyTime boot)
+                           CounterBoard& counters, Logger logger, SteadyTime boot, const NetworkGate& gate)
     : socket_(socket),
       timer_(io),
       params_(params),
       counters_(counters),
       log_(std::move(logger)),
       boot_(boot),
+      gate_(gate),
       generator_(params),
       faults_(params.faults, params.seed),
       rate_hz_(params.sample_rate_hz),
@@ -118,7 +119,21 @@ void DataStreamer::emitFrame(SteadyTime instant) {
     return;
   }
   const std::span<std::uint8_t> datagram(buffer_.data(), size);
-  switch (faults_.next()) {
+  const FrameFault fault = faults_.next();
+  if (gate_.cut) {
+    // Sampled and sent into a dead network: the same draws as when sent, so the faults after the cut do not shift.
+    if (fault == FrameFault::Corrupt) {
+      (void)faults_.corruptOffset(size);
+      (void)faults_.corruptMask();
+    }
+    counters_.add(&SuitCounters::frames_cut);
+    if (held_size_ != 0) {
+      held_size_ = 0;
+      counters_.add(&SuitCounters::frames_cut);
+    }
+    return;
+  }
+  switch (fault) {
     case FrameFault::None:
       send(datagram);
       if (held_size_ != 0) {

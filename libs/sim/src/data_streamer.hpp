@@ -15,6 +15,7 @@
 #include "imucap/protocol/messages.hpp"
 #include "imucap/sim/frame_generator.hpp"
 #include "imucap/sim/simulated_suit.hpp"
+#include "network_gate.hpp"
 
 #include "sim_asio.hpp"
 
@@ -32,7 +33,7 @@ class DataStreamer {
   static constexpr int kMaxBurst = 4;
 
   DataStreamer(asio::io_context& io, asio::ip::udp::socket& socket, const SuitParams& params,
-               CounterBoard& counters, Logger logger, SteadyTime boot);
+               CounterBoard& counters, Logger logger, SteadyTime boot, const NetworkGate& gate);
 
   /// A new session: frames go to `destination` with `session_id`, sequence numbers start again at 0.
   void beginSession(const asio::ip::udp::endpoint& destination, std::uint32_t session_id);
@@ -66,6 +67,7 @@ class DataStreamer {
   CounterBoard& counters_;
   Logger log_;
   SteadyTime boot_;
+  const NetworkGate& gate_;
 
   FrameGenerator generator_;
   FaultInjector faults_;

@@ -3,13 +3,20 @@
 #include "imucap/protocol/messages.hpp"
 #include "seeded_rng.hpp"
 
+#include <algorithm>
+
 namespace imucap::sim {
 
 FaultInjector::FaultInjector(const FaultParams& params, std::uint64_t seed)
     : params_(params), rng_(makeRng(seed, RngStream::Faults)) {}
 
 FrameFault FaultInjector::draw() {
-  const bool any = params_.loss > 0.0 || params_.reorder > 0.0 || params_.duplicate > 0.0 || params_.corrupt > 0.0;
+  if (burst_left_ > 0) {
+    --burst_left_;
+    return FrameFault::Drop;
+  }
+  const bool any = params_.loss > 0.0 || params_.reorder > 0.0 || params_.duplicate > 0.0 || params_.corrupt > 0.0 ||
+                   params_.burst > 0.0;
   if (!any) return FrameFault::None;
   const double u = std::uniform_real_distribution<double>(0.0, 1.0)(rng_);
   double edge = params_.loss;
@@ -20,6 +27,13 @@ FrameFault FaultInjector::draw() {
   if (u < edge) return FrameFault::Duplicate;
   edge += params_.corrupt;
   if (u < edge) return FrameFault::Corrupt;
+  edge += params_.burst;
+  if (u < edge) {
+    // This frame and a geometric number more: P(length k) = p (1 - p)^(k - 1), mean 1 / p = burst_frames.
+    const double p = 1.0 / std::max(1.0, params_.burst_frames);
+    burst_left_ = p >= 1.0 ? 0 : std::geometric_distribution<std::uint32_t>(p)(rng_);
+    return FrameFault::Drop;
+  }
   return FrameFault::None;
 }
 

@@ -1,8 +1,9 @@
 #pragma once
 // Per-frame fault decisions for the data stream, from a seeded RNG.
 //
-// One uniform draw per frame picks at most one fault: [0, loss) drop, then reorder, duplicate and corrupt in turn,
-// the rest clean, so each fault happens with exactly its probability. The decision for the following frame is
+// One uniform draw per frame picks at most one fault: [0, loss) drop, then reorder, duplicate, corrupt and the start
+// of a loss burst in turn, the rest clean, so each fault happens with exactly its probability; the frames of a burst
+// after its first are dropped without a draw. The decision for the following frame is
 // drawn one frame ahead: a reorder (hold this frame, send it right after the next) is only kept when the next frame
 // is clean, so that a held frame is never paired with a lost, duplicated, corrupted or held successor and the
 // counters stay exact; otherwise the frame goes out clean.
@@ -38,6 +39,7 @@ class FaultInjector {
   FaultParams params_;
   std::mt19937_64 rng_;
   std::optional<FrameFault> lookahead_;
+  std::uint32_t burst_left_ = 0;  ///< frames still to drop in the current burst
 };
 
 }  // namespace imucap::sim

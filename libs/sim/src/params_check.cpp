@@ -33,11 +33,21 @@ Status checkProbability(const char* name, double p) {
 
 Status checkFaults(const FaultParams& f, std::uint64_t fitted_mask) {
   for (const auto& [name, p] : {std::pair{"loss", f.loss}, std::pair{"reorder", f.reorder},
-                                std::pair{"duplicate", f.duplicate}, std::pair{"corrupt", f.corrupt}}) {
+                                std::pair{"duplicate", f.duplicate}, std::pair{"corrupt", f.corrupt},
+                                std::pair{"burst", f.burst}}) {
     if (Status s = checkProbability(name, p); !s) return s;
   }
-  if (f.loss + f.reorder + f.duplicate + f.corrupt > 1.0 + 1e-12) {
-    return invalid("loss + reorder + duplicate + corrupt must not exceed 1 (each frame gets at most one fault)");
+  if (f.loss + f.reorder + f.duplicate + f.corrupt + f.burst > 1.0 + 1e-12) {
+    return invalid(
+        "loss + reorder + duplicate + corrupt + burst must not exceed 1 (each frame gets at most one fault)");
+  }
+  if (!(std::isfinite(f.burst_frames) && f.burst_frames >= 1.0)) {
+    return invalid("burst_frames (the mean burst length) must be at least 1 frame");
+  }
+  for (const auto& c : f.cuts) {
+    if (!(std::isfinite(c.start_s) && c.start_s >= 0.0) || !positiveFinite(c.duration_s)) {
+      return invalid("a network cut must start at >= 0 s and last > 0 s");
+    }
   }
   for (const auto& d : f.dropouts) {
     if (d.channel >= protocol::kChannelCount) {

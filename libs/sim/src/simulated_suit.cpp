@@ -4,6 +4,7 @@
 
 #include "imucap/protocol/codec.hpp"
 
+#include <algorithm>
 #include <exception>
 
 namespace imucap::sim {
@@ -55,8 +56,11 @@ Status SimulatedSuit::Impl::start() {
   announce.state = protocol::DeviceState::Idle;
   announcer = std::make_unique<Announcer>(io, device_socket, std::move(targets).value(),
                                           fromSeconds(params.announce_interval_s), std::move(announce),
-                                          log.child("announce"));
-  streamer = std::make_unique<DataStreamer>(io, device_socket, params, counters, log.child("stream"), boot);
+                                          log.child("announce"), gate);
+  streamer = std::make_unique<DataStreamer>(io, device_socket, params, counters, log.child("stream"), boot, gate);
+  cuts_in_order = params.faults.cuts;
+  std::sort(cuts_in_order.begin(), cuts_in_order.end(),
+            [](const NetworkCut& a, const NetworkCut& b) { return a.start_s < b.start_s; });
   status_model.advance(boot, false);
 
   started = true;
@@ -92,6 +96,8 @@ void SimulatedSuit::Impl::shutdown() {
   status_timer.cancel();
   disconnect_timer.cancel();
   restart_timer.cancel();
+  cut_timer.cancel();
+  gate.cut = false;
   std::error_code ec;
   device_socket.close(ec);
   setPhase(Phase::Stopped);
@@ -139,6 +145,7 @@ void SimulatedSuit::Impl::receive() {
 }
 
 void SimulatedSuit::Impl::onDatagram(std::size_t size) {
+  if (gate.cut) return;  // lost in the cut network
   protocol::Message message;
   const auto result = protocol::decode(std::span<const std::uint8_t>(rx.data(), size), message);
   if (result != protocol::DecodeError::None) {
@@ -180,6 +187,7 @@ void SimulatedSuit::Impl::onClaim(const protocol::Claim& claim, const asio::ip::
   ControlConnection::Params cp;
   cp.keepalive_interval = fromSeconds(params.keepalive_interval_s);
   cp.link_timeout = fromSeconds(params.link_timeout_s);
+  cp.gate = &gate;
   conn = std::make_shared<ControlConnection>(io, cp, log.child("control"), [this] { return deviceTimeUs(); });
   conn->connect(
       control, fromSeconds(params.connect_timeout_s), [this](const protocol::Message& m) { onMessage(m); },
@@ -303,5 +311,27 @@ std::uint16_t SimulatedSuit::devicePort() const { return impl_->device_port.load
 protocol::DeviceState SimulatedSuit::state() const { return impl_->public_state.load(); }
 SuitCounters SimulatedSuit::counters() const { return impl_->counters.snapshot(); }
 const SuitParams& SimulatedSuit::params() const { return impl_->params; }
+
+void SimulatedSuit::Impl::armCut() {
+  if (!first_stream || next_cut >= cuts_in_order.size()) return;
+  const NetworkCut cut = cuts_in_order[next_cut];
+  cut_timer.expires_at(*first_stream + fromSeconds(cut.start_s));
+  cut_timer.async_wait([this, cut](const std::error_code& ec) {
+    if (ec || phase == Phase::Stopped) return;
+    gate.cut = true;
+    counters.add(&SuitCounters::cuts);
+    log.info("injected network cut for {} s", cut.duration_s);
+    cut_timer.expires_after(fromSeconds(cut.duration_s));
+    cut_timer.async_wait([this](const std::error_code& ec2) {
+      if (ec2 || phase == Phase::Stopped) return;
+      gate.cut = false;
+      log.info("the network is back after the injected cut");
+      if (conn) conn->resume();
+      if (phase == Phase::Idle) announcer->start();  // heard at once
+      ++next_cut;
+      armCut();
+    });
+  });
+}
 
 }  // namespace imucap::sim

@@ -7,6 +7,9 @@
 //   Connecting --no connection within connect_timeout--> Idle
 //   Connected/Streaming --host closed, Goodbye, 3 s silence, broken stream--> Idle (announces at once)
 //   Connected/Streaming --injected disconnect--> Silent [Idle, no announces] --restart_delay--> Idle
+// A network cut (FaultParams::cuts) changes no phase by itself: nothing goes out or is read while it lasts, so the
+// keep-alive on either side times the session out after 3 s of it, and the suit, Idle again, is heard once the
+// network is back.
 
 #include "announcer.hpp"
 #include "control_connection.hpp"
@@ -46,6 +49,7 @@ struct SimulatedSuit::Impl {
   asio::steady_timer status_timer{io};
   asio::steady_timer disconnect_timer{io};
   asio::steady_timer restart_timer{io};
+  asio::steady_timer cut_timer{io};
   std::thread thread;
   bool started = false;  ///< owner's thread only
 
@@ -55,6 +59,10 @@ struct SimulatedSuit::Impl {
 
   // --- suit thread only (and start() before the thread runs) ---
   SteadyTime boot{};
+  NetworkGate gate;
+  std::optional<SteadyTime> first_stream;  ///< when the suit first streamed (network cuts count from it)
+  std::size_t next_cut = 0;                ///< into cuts_in_order
+  std::vector<NetworkCut> cuts_in_order;
   std::optional<FlashStore> flash;
   StatusModel status_model;
   std::unique_ptr<Announcer> announcer;
@@ -81,6 +89,7 @@ struct SimulatedSuit::Impl {
   void setPhase(Phase next);
   void armStatus();
   void armDisconnect();
+  void armCut();
   std::uint64_t deviceTimeUs() const;
   protocol::DeviceState deviceState() const;
 

@@ -52,6 +52,10 @@ void SimulatedSuit::Impl::handle(const protocol::StartStream& m) {
       streamed_this_session = true;
       armDisconnect();
     }
+    if (!first_stream) {
+      first_stream = std::chrono::steady_clock::now();
+      armCut();
+    }
   }
   reply(protocol::Ack{m.request_id});
   sendStatus();

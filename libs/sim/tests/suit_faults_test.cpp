@@ -97,6 +97,60 @@ TEST_F(SuitFaults, EveryFaultIsCountedExactly) {
   EXPECT_EQ(t.distinct.size(), c.frames_generated - c.frames_dropped - c.frames_corrupted);
 }
 
+TEST_F(SuitFaults, BurstLossDropsRunsOfFramesAndCountsEachOne) {
+  SuitParams p = baseParams();
+  p.faults.burst = 0.01;
+  p.faults.burst_frames = 20.0;
+  ASSERT_TRUE(startAndClaim(p));
+  const HostTally t = streamAndTally(std::chrono::milliseconds(800));
+  const SuitCounters c = suit->counters();
+  ASSERT_GT(c.frames_generated, 300u);
+  ASSERT_GT(c.frames_dropped, 0u);
+  EXPECT_EQ(t.distinct.size() + c.frames_dropped, c.frames_generated);
+  EXPECT_EQ(t.datagrams, c.datagrams_sent);
+  // The missing sequence numbers come in runs, about 20 long on average (geometric, so single losses happen too).
+  std::size_t runs = 0;
+  std::size_t missing = 0;
+  bool in_run = false;
+  for (std::uint32_t seq = 0; seq < c.frames_generated; ++seq) {
+    const bool lost = !t.distinct.contains(seq);
+    if (lost) ++missing;
+    if (lost && !in_run) ++runs;
+    in_run = lost;
+  }
+  EXPECT_EQ(missing, c.frames_dropped);
+  ASSERT_GT(runs, 0u);
+  EXPECT_GT(static_cast<double>(missing) / static_cast<double>(runs), 5.0) << runs << " runs, " << missing << " lost";
+}
+
+TEST_F(SuitFaults, NetworkCutSilencesEverythingAndTheSuitIsHeardOnceItEnds) {
+  SuitParams p = baseParams();
+  p.link_timeout_s = 1.0;  // the suit gives the session up 1 s into the cut
+  p.faults.cuts = {{0.4, 2.0}};
+  ASSERT_TRUE(startAndClaim(p, 20));
+  ASSERT_TRUE(acked(protocol::StartStream{1}, 1));
+  ASSERT_TRUE(host.receiveFrame(std::chrono::seconds(2))) << "no frames before the cut";
+  // Frames flow until the cut; then nothing comes for its whole length.
+  while (host.receiveFrame(std::chrono::milliseconds(250))) {
+  }
+  const SteadyTime quiet_since = TestHost::now() - std::chrono::milliseconds(250);
+  EXPECT_TRUE(eventually([&] { return suit->counters().cuts == 1; }, std::chrono::seconds(1)));
+  host.drainAnnounces();
+  EXPECT_FALSE(host.receiveAnnounce(std::chrono::milliseconds(900))) << "announced during the cut";
+  EXPECT_FALSE(host.receiveFrame(std::chrono::milliseconds(10))) << "a frame during the cut";
+  // The suit timed the session out meanwhile; after the cut it is Idle and heard at once, and can be claimed.
+  ASSERT_TRUE(heardAnnounce(DeviceState::Idle, std::chrono::seconds(4)));
+  EXPECT_GE(TestHost::now() - quiet_since, std::chrono::milliseconds(1500)) << "heard before the cut ended";
+  const SuitCounters c = suit->counters();
+  EXPECT_GT(c.frames_cut, 0u) << "the suit kept sampling into the cut until the session ended";
+  EXPECT_EQ(c.disconnects, 0u);
+  ASSERT_TRUE(claim(21));
+  ASSERT_TRUE(acked(protocol::StartStream{2}, 2));
+  EXPECT_TRUE(host.receiveFrame(std::chrono::seconds(2))) << "no frames after the cut";
+  EXPECT_EQ(suit->counters().sessions, 2u);
+  EXPECT_EQ(suit->counters().cuts, 1u) << "a cut happens once";
+}
+
 TEST_F(SuitFaults, DropoutClearsPresenceAndReportsNotResponding) {
   SuitParams p = baseParams();
   p.fitted_mask = protocol::kAllChannelsMask & ~(std::uint64_t{1} << 46);

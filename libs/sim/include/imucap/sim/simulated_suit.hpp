@@ -27,12 +27,25 @@ struct NodeDropout {
 };
 
 /// Faults injected on the data stream and the session. Probabilities are per frame, in [0, 1].
+struct NetworkCut {
+  double start_s = 0.0;
+  double duration_s = 0.0;
+};
+
 struct FaultParams {
   double loss = 0.0;       ///< frame not sent
   double reorder = 0.0;    ///< frame held back and sent right after the next one
   double duplicate = 0.0;  ///< frame sent twice
   double corrupt = 0.0;    ///< one byte of the datagram flipped (the host sees a CRC error)
+  /// Burst loss: the probability per frame that a burst starts, and the mean burst length in frames (geometric);
+  /// every frame of a burst is dropped (counted in frames_dropped).
+  double burst = 0.0;
+  double burst_frames = 20.0;
   std::vector<NodeDropout> dropouts;
+  /// Network cuts: from `start_s` seconds after the suit first streams, for `duration_s`, nothing goes out (data,
+  /// control, announces) and nothing that comes in is acted on; the suit keeps sampling meanwhile. Each cut
+  /// happens once.
+  std::vector<NetworkCut> cuts;
   /// Close the control connection and fall silent this many seconds after streaming starts, then come back
   /// (announce again) after `restart_delay_s`. Repeats every time a session reaches it.
   std::optional<double> disconnect_after_s;
@@ -96,6 +109,8 @@ struct SuitCounters {
   std::uint64_t frames_reordered = 0;
   std::uint64_t frames_corrupted = 0;
   std::uint64_t disconnects = 0;       ///< injected disconnects
+  std::uint64_t frames_cut = 0;        ///< frames generated during a network cut (never sent)
+  std::uint64_t cuts = 0;              ///< network cuts begun
   std::uint64_t calibration_writes = 0;
   /// Times the streamer fell more than a few frames behind its schedule and skipped sampling instants (the skipped
   /// instants use no sequence number; the device time jumps).
@@ -105,8 +120,10 @@ struct SuitCounters {
 // sent; a duplicated one is sent twice back to back; a corrupted one is sent once with one payload byte flipped
 // (so its CRC fails); a reordered one is sent right after its successor (it is only held when that successor is
 // itself clean, and a frame still held when streaming stops is sent in order and not counted as reordered).
-// So the host decodes frames_generated - frames_dropped - frames_corrupted distinct sequence numbers, and
-// datagrams_sent = frames_generated - frames_dropped + frames_duplicated (failed sends excepted).
+// A frame generated during a network cut is counted in frames_cut only (its fault draw is still made).
+// So the host decodes frames_generated - frames_dropped - frames_corrupted - frames_cut distinct sequence numbers
+// (less any the host gave up on as late), and datagrams_sent = frames_generated - frames_dropped - frames_cut +
+// frames_duplicated (failed sends excepted).
 
 /// Checks everything start() checks before it touches a socket or a file: rates, probabilities, channels,
 /// announce targets ("host:port"), intervals. The message says what is wrong and what is allowed.
