@@ -78,11 +78,10 @@ void OrientationFilter::sampleStep(const Vec3& gyr, const Vec3& acc, const Vec3*
     if (st.mag_initialised) magMatch(*mag, st.mag_since_match_s);
     st.mag_since_match_s = 0.0;
     if (!st.mag_initialised || st.mag_since_step_s >= coeffs_.mag_min_interval_s) {
-      const bool initialising = !st.mag_initialised;
       const double interval = st.mag_since_step_s;
       st.mag_since_step_s = 0.0;
-      magStep(*mag, interval);
-      if (initialising) st.q_world_sensor = mul(st.q_world_I, st.q_gyr);  // the first heading counts at once
+      // The first heading, and a reacquired one, count at once.
+      if (magStep(*mag, interval)) st.q_world_sensor = mul(st.q_world_I, st.q_gyr);
     }
   }
 }
@@ -168,21 +167,7 @@ void OrientationFilter::accCorrection(const Vec3& a_I) {
     st.acc_s1 = (1.0 - c.acc_b0) * st.acc_lp_I;
     st.acc_s2 = (c.acc_b2 - c.acc_a2) * st.acc_lp_I;
   }
-  const Vec3 a_L = rotate(st.q_inc, st.acc_lp_I);
-  const double n2 = a_L.squaredNorm();
-  if (!(n2 > 1e-12)) return;
-  const Vec3 a = a_L / std::sqrt(n2);
-  // The shortest rotation taking a onto +z: axis a x z = (ay, -ax, 0), half-angle cosine sqrt((1 + az) / 2).
-  const double cw = std::sqrt(std::max(0.0, 0.5 * (1.0 + a.z())));
-  Quat4 q_corr;
-  if (cw < 1e-6) {
-    q_corr = {0.0, 1.0, 0.0, 0.0};  // upside down: half a turn about x
-  } else {
-    const double k = 0.5 / cw;
-    q_corr = {cw, k * a.y(), -k * a.x(), 0.0};
-  }
-  st.q_inc = renormalise(mul(q_corr, st.q_inc));
-
+  const Quat4 q_corr = levelOn(st.acc_lp_I);
   // Motion bias: the correction undoes the drift the bias error caused over the step,
   // corr ~ -R_level_sensor * (b_true - b_est) * dt_corr. Not during start-up, whose large first corrections are no
   // bias, nor at rest, where the rest estimate is better.
@@ -196,13 +181,32 @@ void OrientationFilter::accCorrection(const Vec3& a_I) {
   }
 }
 
-void OrientationFilter::magStep(const Vec3& mag, double interval_s) {
+Quat4 OrientationFilter::levelOn(const Vec3& a_I) {
+  auto& st = state_;
+  const Vec3 a_L = rotate(st.q_inc, a_I);
+  const double n2 = a_L.squaredNorm();
+  if (!(n2 > 1e-12)) return {1.0, 0.0, 0.0, 0.0};
+  const Vec3 a = a_L / std::sqrt(n2);
+  // The shortest rotation taking a onto +z: axis a x z = (ay, -ax, 0), half-angle cosine sqrt((1 + az) / 2).
+  const double cw = std::sqrt(std::max(0.0, 0.5 * (1.0 + a.z())));
+  Quat4 q_corr;
+  if (cw < 1e-6) {
+    q_corr = {0.0, 1.0, 0.0, 0.0};  // upside down: half a turn about x
+  } else {
+    const double k = 0.5 / cw;
+    q_corr = {cw, k * a.y(), -k * a.x(), 0.0};
+  }
+  st.q_inc = renormalise(mul(q_corr, st.q_inc));
+  return q_corr;
+}
+
+bool OrientationFilter::magStep(const Vec3& mag, double interval_s) {
   auto& st = state_;
   const auto& c = coeffs_;
   // The field in ENU under the current estimate; its z is the level frame's (the heading turns about z).
   const Vec3 m = rotate(st.q_world_sensor, mag);
   if (!st.mag_initialised) {
-    if (!(m.squaredNorm() > 1e-18)) return;
+    if (!(m.squaredNorm() > 1e-18)) return false;
     const double delta = std::atan2(m.x(), m.y());  // q_head is still the identity: ENU = level frame
     st.q_head = {std::cos(0.5 * delta), 0.0, 0.0, std::sin(0.5 * delta)};
     headingChanged();
@@ -213,10 +217,23 @@ void OrientationFilter::magStep(const Vec3& mag, double interval_s) {
     st.mag_start_time_s = 0.0;
     st.mag_gain_per_s = c.inv_tau_mag;
     updateMatchBounds();
-    return;
+    return true;
   }
   // Heading error of the current estimate: the angle that turns the horizontal field onto north (+y).
   const double err = detail::smallAtan2(m.x(), m.y());
+  if (st.heading_reacquire) {
+    // After a gap: the first field that matches the reference (norm and dip; the inclination was levelled) sets
+    // the heading at once. A disturbed field waits, while the usual slow correction goes on.
+    const double norm = m.norm();
+    const double dip = std::atan2(m.z(), std::hypot(m.x(), m.y()));
+    if (std::abs(norm - st.mag_ref_norm) < params_.mag_norm_threshold * st.mag_ref_norm &&
+        std::abs(dip - st.mag_ref_dip_rad) < c.mag_dip_th) {
+      st.heading_reacquire = false;
+      st.heading_step_sum_rad = 0.0;
+      turnHeading(std::atan2(m.x(), m.y()));
+      return true;
+    }
+  }
   // The rest of the disturbance logic and the reference tracking, at the correction rate.
   st.mag_since_check_s += interval_s;
   if (st.mag_since_check_s >= c.check_min_interval_s) {
@@ -227,13 +244,49 @@ void OrientationFilter::magStep(const Vec3& mag, double interval_s) {
     // Start-up: a running mean of the heading (gain dt / t) while the inclination settles, applied at once.
     st.mag_start_time_s += interval_s;
     turnHeading(std::min(1.0, interval_s * std::max(c.inv_tau_mag, 1.0 / st.mag_start_time_s)) * err);
-    return;
+    return false;
+  }
+  if (st.reacquire_left_s > 0.0) {
+    // Reacquiring: the inclination is still settling, so the heading follows the field with a short time constant
+    // (an early heading taken through a wrong inclination is soon forgotten), while the field is trusted.
+    constexpr double kReacquireHeadingTau_s = 0.2;
+    st.reacquire_left_s = std::max(0.0, st.reacquire_left_s - interval_s);
+    if (!st.mag_disturbed) {
+      turnHeading(std::min(1.0, interval_s / kReacquireHeadingTau_s) * err);
+      return true;
+    }
   }
   const double k = std::min(1.0, st.mag_gain_per_s * interval_s);
   // The heading steps of the samples are summed and applied with the next correction step: the per-sample work
   // then does not wait on the previous sample's heading (no loop-carried dependency), and the sum of a few steps
   // of 1e-4 of the error is the same filter.
   st.heading_step_sum_rad += k * err;
+  return false;
+}
+
+void OrientationFilter::reacquire(const Vec3& acc_m_s2) {
+  auto& st = state_;
+  if (st.samples == 0) return;  // nothing to reacquire: the first sample initialises
+  const auto& c = coeffs_;
+  const double n = acc_m_s2.norm();
+  if (std::abs(n - kStandardGravity_m_s2) < 0.2 * kStandardGravity_m_s2) {
+    const Vec3 a_I = rotate(st.q_gyr, acc_m_s2);
+    st.acc_lp_I = a_I;
+    st.acc_s1 = (1.0 - c.acc_b0) * a_I;
+    st.acc_s2 = (c.acc_b2 - c.acc_a2) * a_I;
+    st.acc_sum_I.setZero();
+    st.acc_count = 0;
+    (void)levelOn(a_I);
+    headingChanged();
+    st.q_world_sensor = mul(st.q_world_I, st.q_gyr);
+  }
+  // The inclination's start-up again: each correction levels on the running mean of the accelerometer since now,
+  // which averages the motion out; meanwhile the heading follows the field quickly.
+  st.corrections = 0;
+  st.reacquire_left_s = params_.tau_acc_s;
+  st.rest_time_s = 0.0;
+  st.rest = false;
+  if (st.mag_initialised) st.heading_reacquire = true;
 }
 
 void OrientationFilter::magCheck(const Vec3& m, double err, double interval_s) {

@@ -165,6 +165,37 @@ TEST(MainFilter, HandlesAMagnetometerAtHalfTheSampleRate) {
   EXPECT_LT(radToDeg(worst_heading), 2.0);
 }
 
+TEST(MainFilter, ReacquiresAtOnceAfterAGapInWhichTheSensorTurned) {
+  // 20 s of data, then 5 s without (a dropout, a network cut) in which the sensor turns by 143 deg, then data
+  // again: the stale state is found out with the first samples, not after the filter's time constants.
+  Scenario sc = still();
+  sc.duration_s = 40.0;
+  sc.omega_sensor = [](double t) -> Vec3 {
+    return (t > 20.0 && t < 25.0) ? Vec3(Vec3(0.3, -0.5, 0.8).normalized() * 0.5) : Vec3(testing::wobble(t) * 0.3);
+  };
+  Recording rec = testing::simulate(sc);
+  for (std::size_t i = 0; i < rec.samples.size(); ++i) rec.samples[i].has_mag = i % 2 == 0;
+  const auto gap_begin = static_cast<std::size_t>(20.0 * sc.rate_hz);
+  const auto gap_end = static_cast<std::size_t>(25.0 * sc.rate_hz);
+  ASSERT_GT(radToDeg(rec.truth[gap_begin].angleTo(rec.truth[gap_end])), 90.0);
+
+  const auto run = [&](bool reacquire, double after_s) {
+    OrientationFilterParams p;
+    p.sample_rate_hz = sc.rate_hz;
+    OrientationFilter f(p);
+    for (std::size_t i = 0; i < gap_begin; ++i) f.update(rec.samples[i]);
+    const auto until = gap_end + static_cast<std::size_t>(after_s * sc.rate_hz);
+    for (std::size_t i = gap_end; i <= until; ++i) {
+      if (reacquire && i == gap_end) f.reacquire(rec.samples[i].acc_m_s2);
+      f.update(rec.samples[i]);
+    }
+    return radToDeg(f.orientation().angleTo(rec.truth[until]));
+  };
+  EXPECT_GT(run(false, 0.05), 30.0) << "the scenario must leave the filter stale";
+  EXPECT_LT(run(true, 0.05), 2.5) << "tilt and heading found within 50 ms";
+  EXPECT_LT(run(true, 10.0), 2.0) << "and held afterwards";
+}
+
 TEST(MainFilter, RejectsStrongAcceleration) {
   Scenario sc = still();
   sc.duration_s = 60.0;

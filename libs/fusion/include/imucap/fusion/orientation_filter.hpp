@@ -147,6 +147,9 @@ struct OrientationFilterState {
   double mag_match_sin_hi = 1.0;
   double mag_coast_time_s = 0.0;  ///< time since the field was last trusted (0 while it is)
   double last_heading_correction_rad = 0.0;  ///< the last heading step applied
+  bool heading_reacquire = false;  ///< after reacquire(): the next field sample that matches the reference field
+                                   ///< sets the heading at once ...
+  double reacquire_left_s = 0.0;   ///< ... and the heading follows the field quickly for this long
   std::uint64_t samples = 0;                 ///< samples so far
 };
 
@@ -171,13 +174,25 @@ class OrientationFilter {
   const OrientationFilterState& state() const { return state_; }
   void setState(const OrientationFilterState& s) { state_ = s; }
   void reset() { state_ = {}; }
+  /// After a gap in the data (a dropout, a network cut): the sensor may have turned any amount meanwhile, so the
+  /// state's inclination and heading are stale. Levels the inclination on this accelerometer sample at once (when
+  /// its norm is within 20 % of gravity) and starts the inclination's start-up again (each correction levels on the
+  /// running mean of the accelerometer since, for tau_acc_s); the next field sample that matches the reference
+  /// field sets the heading at once, and for tau_acc_s the heading follows the field with a short time constant
+  /// (0.2 s) while the field is trusted, so that a heading first taken through a wrong inclination is soon
+  /// corrected. Call with the first sample after the gap, before update(). The gyroscope bias and the field reference are kept (the gap changed
+  /// neither).
+  void reacquire(const Vec3& acc_m_s2);
 
  private:
   void sampleStep(const Vec3& gyr, const Vec3& acc, const Vec3* mag);
   void restStep(const Vec3& gyr, const Vec3& acc);
   void correctionStep();
   void accCorrection(const Vec3& acc_mean_I);
-  void magStep(const Vec3& mag, double interval_s);
+  /// True when it turned the heading at once (the first field sample, or a reacquired heading).
+  bool magStep(const Vec3& mag, double interval_s);
+  /// Turns the inclination so that a_I (in I) points up; returns the turn applied.
+  Quat4 levelOn(const Vec3& a_I);
   void magMatch(const Vec3& mag, double interval_s);
   void magCheck(const Vec3& m_world, double heading_err_rad, double interval_s);
   void updateMatchBounds();
