@@ -38,6 +38,9 @@ target_compile_definitions(imucap_web PUBLIC BOOST_BEAST_USE_STD_STRING_VIEW
 set_source_files_properties(web_server.cpp tests/web_server_test.cpp tests/session_backend_test.cpp
   PROPERTIES COMPILE_OPTIONS -Wno-null-dereference)
 
+# What a viewer's connection sends: commands, request targets, Host and Origin headers (scripts/fuzz).
+imucap_add_fuzzer(web_command_fuzz SOURCES fuzz/web_command_fuzz.cpp DEPS imucap::web imucap::build_flags)
+
 # ---- tests ---------------------------------------------------------------------------------------------------
 imucap_add_test(web_server_tests SOURCES tests/web_server_test.cpp tests/snapshot_codec_test.cpp
   DEPS imucap::web LABELS web)

@@ -268,29 +268,16 @@ class ViewerSession : public std::enable_shared_from_this<ViewerSession> {
 
   void handleCommand(const std::string& text) {
     shared_.counters.commands.fetch_add(1);
-    nlohmann::json request = nlohmann::json::parse(text, nullptr, false);
-    if (request.is_discarded() || !request.is_object()) {
-      queueText(errorReply(nullptr, makeError(ErrorCode::InvalidArgument, "a command must be a JSON object")));
-      return;
-    }
-    nlohmann::json id = request.contains("id") ? request["id"] : nlohmann::json(nullptr);
-    const bool short_string = id.is_string() && id.get_ref<const std::string&>().size() <= kMaxIdBytes;
-    if (!(id.is_null() || id.is_number() || short_string)) {
-      queueText(errorReply(nullptr, makeError(ErrorCode::InvalidArgument,
-                                              "\"id\" must be a number or a string of at most " +
-                                                  std::to_string(kMaxIdBytes) + " bytes")));
-      return;
-    }
-    if (!request.contains("command") || !request["command"].is_string()) {
-      queueText(errorReply(id, makeError(ErrorCode::InvalidArgument, "the command has no \"command\" string")));
+    ViewerCommand command = parseViewerCommand(text);
+    if (command.error) {
+      queueText(errorReply(command.id, *command.error));
       return;
     }
     // The reply may come from another thread: hand it back to the server's thread, to this session if it lives.
     std::weak_ptr<ViewerSession> weak = weak_from_this();
     auto executor = ws_.get_executor();
-    shared_.backend->command(request, [weak, executor, id](Result<nlohmann::json> result) {
-      std::string reply = result ? dumpJson({{"type", "reply"}, {"id", id}, {"ok", true}, {"result", *result}})
-                                 : errorReply(id, result.error());
+    shared_.backend->command(command.request, [weak, executor, id = command.id](Result<nlohmann::json> result) {
+      std::string reply = commandReply(id, result);
       net::post(executor, [weak, reply = std::move(reply)]() mutable {
         if (auto self = weak.lock(); self && !self->closed_) self->queueText(std::move(reply));
       });
@@ -686,6 +673,33 @@ void WebServer::stop() {
   }
   raw->shared.ioc.stop();
   if (raw->thread.joinable()) raw->thread.join();
+}
+
+ViewerCommand parseViewerCommand(const std::string& text) {
+  ViewerCommand out;
+  out.request = nlohmann::json::parse(text, nullptr, false);
+  if (out.request.is_discarded() || !out.request.is_object()) {
+    out.request = nullptr;
+    out.error = makeError(ErrorCode::InvalidArgument, "a command must be a JSON object");
+    return out;
+  }
+  nlohmann::json id = out.request.contains("id") ? out.request["id"] : nlohmann::json(nullptr);
+  const bool short_string = id.is_string() && id.get_ref<const std::string&>().size() <= kMaxIdBytes;
+  if (!(id.is_null() || id.is_number() || short_string)) {
+    out.error = makeError(ErrorCode::InvalidArgument, "\"id\" must be a number or a string of at most " +
+                                                          std::to_string(kMaxIdBytes) + " bytes");
+    return out;
+  }
+  out.id = std::move(id);
+  if (!out.request.contains("command") || !out.request["command"].is_string()) {
+    out.error = makeError(ErrorCode::InvalidArgument, "the command has no \"command\" string");
+  }
+  return out;
+}
+
+std::string commandReply(const nlohmann::json& id, const Result<nlohmann::json>& result) {
+  return result ? dumpJson({{"type", "reply"}, {"id", id}, {"ok", true}, {"result", *result}})
+                : errorReply(id, result.error());
 }
 
 }  // namespace imucap::web

@@ -14,12 +14,13 @@
 #include "imucap/core/result.hpp"
 #include "imucap/runtime/snapshot_channel.hpp"
 
-#include <nlohmann/json_fwd.hpp>
+#include <nlohmann/json.hpp>
 
 #include <cstdint>
 #include <filesystem>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -122,6 +123,18 @@ class WebServer {
   explicit WebServer(std::unique_ptr<Impl> impl);
   std::unique_ptr<Impl> impl_;
 };
+
+/// A viewer's command message, checked: a JSON object with a "command" string and an optional "id" (a number, or
+/// a string of at most 256 bytes) that the reply echoes. On a bad message `error` says why, and `id` is the one
+/// the error reply carries (null when the message had no usable id).
+struct ViewerCommand {
+  nlohmann::json request;
+  nlohmann::json id;
+  std::optional<Error> error;
+};
+ViewerCommand parseViewerCommand(const std::string& text);
+/// The replies a viewer gets, as sent (text; invalid UTF-8 in a value is replaced, never thrown).
+std::string commandReply(const nlohmann::json& id, const Result<nlohmann::json>& result);
 
 /// True when a TCP port can be listened on at that address right now.
 bool portIsFree(const std::string& bind_address, std::uint16_t port);
