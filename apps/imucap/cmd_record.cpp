@@ -5,6 +5,7 @@
 #include "live_status.hpp"
 #include "progress_bar.hpp"
 
+#include "imucap/body/configuration.hpp"
 #include "imucap/runtime/export.hpp"
 #include "imucap/runtime/replay.hpp"
 #include "imucap/runtime/session.hpp"
@@ -12,6 +13,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -393,8 +395,60 @@ struct ExportOptions {
   std::string csv;
   double fps = 60.0;
   bool no_fingers = false;
+  bool driven_only = false;
   bool force = false;
 };
+
+std::string nodeList(const body::NodeMask& nodes) {
+  std::string out;
+  for (std::size_t n = 0; n < body::kNodeCount; ++n) {
+    if (nodes.test(n)) out += (out.empty() ? "" : ", ") + std::string(body::nodeName(body::nodeAt(n)));
+  }
+  return out.empty() ? "none" : out;
+}
+
+/// On stdout: which segments their sensors drove, which followed the undriven rule (docs/body.md), which hands a
+/// tracker placed, and, for a BVH, which segments were left out.
+void printDriven(const runtime::ExportSummary& summary, const std::string* bvh_out) {
+  const std::uint64_t frames = summary.replay.frames;
+  body::NodeMask always;
+  body::NodeMask never;
+  std::string partly;
+  std::string tracked;
+  for (std::size_t n = 0; n < body::kNodeCount; ++n) {
+    const std::uint64_t driven = summary.driven_frames[n];
+    const std::string name(body::nodeName(body::nodeAt(n)));
+    if (driven == frames && frames > 0) {
+      always.set(n);
+    } else if (driven == 0) {
+      never.set(n);
+    } else {
+      partly += fmt::format("{}{} ({:.1f} % of the frames)", partly.empty() ? "" : ", ", name,
+                            100.0 * static_cast<double>(driven) / static_cast<double>(frames));
+    }
+    if (summary.tracked_frames[n] > 0) {
+      tracked += fmt::format("{}{} ({:.1f} % of the frames)", tracked.empty() ? "" : ", ", name,
+                             100.0 * static_cast<double>(summary.tracked_frames[n]) / static_cast<double>(frames));
+    }
+  }
+  // A named configuration is said by its name; any other set is listed.
+  const auto* named = std::find_if(body::kSuitConfigurations.begin(), body::kSuitConfigurations.end(),
+                                   [&](body::SuitConfiguration c) { return body::nodesOf(c) == always; });
+  if (named != body::kSuitConfigurations.end()) {
+    std::printf("driven by their sensors: %zu segments, the '%s' configuration (docs/body.md)\n", always.count(),
+                std::string(body::toString(*named)).c_str());
+  } else {
+    std::printf("driven by their sensors (%zu): %s\n", always.count(), nodeList(always).c_str());
+  }
+  if (!partly.empty()) std::printf("driven in part of the frames: %s\n", partly.c_str());
+  std::printf("followed the undriven rule (%zu): %s\n", never.count(), nodeList(never).c_str());
+  if (!tracked.empty()) std::printf("placed by a tracker pose: %s\n", tracked.c_str());
+  if (bvh_out != nullptr) {
+    const body::NodeMask left_out = ~summary.exported & body::allNodesMask();
+    std::printf("%s: %zu joints written, %zu segments left out: %s\n", bvh_out->c_str(), summary.exported.count(),
+                left_out.count(), nodeList(left_out).c_str());
+  }
+}
 
 int runExport(AppContext& ctx, const ExportOptions& o) {
   const char* cmd = "imucap export";
@@ -417,12 +471,14 @@ int runExport(AppContext& ctx, const ExportOptions& o) {
     const char* kind;
     const std::string* out;
   };
+  bool reported = false;
   for (const Job job : {Job{"BVH", &o.bvh}, Job{"CSV", &o.csv}}) {
     if (job.out->empty()) continue;
     ProgressBar bar(fmt::format("{}: {}", cmd, *job.out));
     runtime::ExportParams params;
     params.bvh_fps = o.fps;
     params.include_fingers = !o.no_fingers;
+    params.driven_only = o.driven_only;
     params.overwrite = o.force;
     params.progress = [&bar](double f) { bar.update(f); };
     params.cancel = &ctx.stop_requested;
@@ -444,6 +500,9 @@ int runExport(AppContext& ctx, const ExportOptions& o) {
       std::fprintf(stderr, "%s: %s: %llu rows, %s\n", cmd, job.out->c_str(),
                    static_cast<unsigned long long>(summary->rows), megabytes(summary->bytes).c_str());
     }
+    const bool is_bvh = std::string_view(job.kind) == "BVH";
+    if (!reported || is_bvh) printDriven(*summary, is_bvh ? job.out : nullptr);
+    reported = true;
   }
   return kExitOk;
 }
@@ -498,6 +557,8 @@ void addRecordCommands(CLI::App& app, AppContext& ctx) {
       ->check(CLI::Range(1.0, 1000.0))
       ->capture_default_str();
   exportCmd->add_flag("--no-fingers", exp->no_fingers, "BVH: end the hands in an End Site, no finger joints");
+  exportCmd->add_flag("--driven-only", exp->driven_only,
+                      "BVH: leave out the subtrees without a driven segment (e.g. the legs of an upper-body suit)");
   exportCmd->add_flag("--force", exp->force, "Replace existing output files");
   exportCmd->callback([&ctx, exp] { ctx.action = [&ctx, exp] { return runExport(ctx, *exp); }; });
 }

@@ -25,6 +25,7 @@ struct ServeOptions {
   double height_m = 0.0;
   double duration_s = 0.0;
   std::string vmc;  ///< VMC receiver HOST:PORT ("" none)
+  std::string vmc_undriven = "send";  ///< send | omit: bones whose segment no sensor drives
   std::vector<std::string> allow_origins;  ///< more names/origins the viewer may be reached by
 };
 
@@ -47,6 +48,11 @@ int runServe(AppContext& ctx, const ServeOptions& o) {
       std::fprintf(stderr, "imucap serve: --vmc: %s\n", target.error().describe().c_str());
       return kExitUsage;
     }
+  }
+  auto vmc_undriven = runtime::parseVmcUndriven(o.vmc_undriven);
+  if (!vmc_undriven) {
+    std::fprintf(stderr, "imucap serve: --vmc-undriven: %s\n", vmc_undriven.error().describe().c_str());
+    return kExitUsage;
   }
   runtime::SessionParams params;
   params.link.device = *device;
@@ -84,7 +90,10 @@ int runServe(AppContext& ctx, const ServeOptions& o) {
   }
   std::unique_ptr<runtime::VmcSender> vmc;
   if (!o.vmc.empty()) {
-    auto sender = runtime::startVmcSender(o.vmc, (*session)->subscribe(), ctx.clock, ctx.logger("vmc"));
+    runtime::VmcParams vmc_params;
+    vmc_params.frame.undriven = *vmc_undriven;
+    auto sender =
+        runtime::startVmcSender(o.vmc, (*session)->subscribe(), ctx.clock, ctx.logger("vmc"), vmc_params);
     if (!sender) {
       std::fprintf(stderr, "imucap serve: %s\n", sender.error().describe().c_str());
       return kExitFailure;
@@ -123,6 +132,11 @@ void addServeCommand(CLI::App& app, AppContext& ctx) {
   cmd->add_option("--duration", o->duration_s, "Seconds to run (default: until Ctrl-C)")->check(CLI::PositiveNumber);
   cmd->add_option("--vmc", o->vmc,
                   "Also stream the pose to a VMC receiver at HOST:PORT (port 39539 when omitted; docs/vmc.md)");
+  cmd->add_option("--vmc-undriven", o->vmc_undriven,
+                  "VMC: 'send' every bone (default), or 'omit' the bones no sensor drives, so the receiver keeps "
+                  "its own pose for them (partial suits)")
+      ->check(CLI::IsMember({"send", "omit"}))
+      ->capture_default_str();
   cmd->add_option("--allow-origin", o->allow_origins,
                   "Another name (NAME, NAME:PORT) or page origin (http://NAME:PORT) the viewer may be used from; "
                   "repeat for more (docs/security.md)")

@@ -58,7 +58,14 @@ namespace Imucap
         MagDisturbed = 1 << 5,
         AtRest = 1 << 6,
         HasEnd = 1 << 7,
+        Placed = 1 << 8,   // a hand whose arm has no sensor: at its place or a tracker's pose, not on its forearm
+        Tracked = 1 << 9,  // a hand that follows a tracker pose (Session.SetHandPose)
+        Stale = 1 << 10,   // the sensor has no data right now: held at its last rotation on its parent
+        Lost = 1 << 11,    // no data for over a second (still held)
     }
+
+    /// <summary>The nodes a suit has fitted (imucap_simulator_config.configuration).</summary>
+    public enum SuitConfiguration : ushort { Full = 0, Upper = 1, Lower = 2, Hands = 3, LeftHand = 4, RightHand = 5 }
 
     [Flags]
     public enum ObjectFlags : byte
@@ -322,7 +329,7 @@ namespace Imucap
     {
         public uint StructSize;
         public ushort SampleRateHz;      // 100, 200, 400, 500, 1000; default 200
-        public ushort Reserved0;
+        public SuitConfiguration Configuration;  // the nodes fitted; default Full
         public ulong Seed;
         public float HeightM;            // 0.5..2.5, default 1.75
         public float HoldTPoseS;         // a still T-pose this long first (calibration), then the motion
@@ -435,6 +442,10 @@ namespace Imucap
         [DllImport(Library)] public static extern int imucap_session_poll(IntPtr session, ref Frame frame);
         [DllImport(Library)] public static extern int imucap_session_calibrate(IntPtr session, int step);
         [DllImport(Library)] public static extern int imucap_session_cancel_calibration(IntPtr session);
+        [DllImport(Library)] public static extern int imucap_session_set_hand_pose(IntPtr session, int hand, ref Vec3 positionM, ref Quat qWorldHand);
+        /// <summary>The same C function with q_world_hand NULL (pass IntPtr.Zero): a position only.</summary>
+        [DllImport(Library)] public static extern int imucap_session_set_hand_pose(IntPtr session, int hand, ref Vec3 positionM, IntPtr noRotation);
+        [DllImport(Library)] public static extern int imucap_session_clear_hand_pose(IntPtr session, int hand);
         [DllImport(Library)] public static extern int imucap_session_load_scene(IntPtr session, byte[] sceneJson);
         [DllImport(Library)] public static extern int imucap_session_load_scene_file(IntPtr session, byte[] path);
         [DllImport(Library)] public static extern int imucap_session_start_recording(IntPtr session, byte[] path);
@@ -563,6 +574,21 @@ namespace Imucap
 
         public void Calibrate(CalibrationStep step) { Checked(Native.imucap_session_calibrate(Handle, (int)step)); }
         public void CancelCalibration() { Checked(Native.imucap_session_cancel_calibration(Handle)); }
+        /// <summary>A tracker's pose (a VR controller) for a hand whose arm has no sensor (Limits.LeftHand or
+        /// RightHand): the wrist at positionM (world ENU, metres), the hand turned to qWorldHand. Never waits; applied
+        /// before the next frame, so it may be called every rendered frame. From Unity: Coordinates.EnuPosition and
+        /// Coordinates.SegmentRotationFromUnity.</summary>
+        public void SetHandPose(int hand, Vec3 positionM, Quat qWorldHand)
+        {
+            Checked(Native.imucap_session_set_hand_pose(Handle, hand, ref positionM, ref qWorldHand));
+        }
+        /// <summary>As SetHandPose, the wrist only: the glove keeps turning the hand.</summary>
+        public void SetHandPosition(int hand, Vec3 positionM)
+        {
+            Checked(Native.imucap_session_set_hand_pose(Handle, hand, ref positionM, IntPtr.Zero));
+        }
+        /// <summary>Releases the hand from its tracker pose: back to its configured place.</summary>
+        public void ClearHandPose(int hand) { Checked(Native.imucap_session_clear_hand_pose(Handle, hand)); }
         public void LoadScene(string sceneJson) { Checked(Native.imucap_session_load_scene(Handle, Text.Utf8z(sceneJson))); }
         public void LoadSceneFile(string path) { Checked(Native.imucap_session_load_scene_file(Handle, Text.Utf8z(path))); }
         public void StartRecording(string path) { Checked(Native.imucap_session_start_recording(Handle, Text.Utf8z(path))); }
@@ -609,6 +635,16 @@ namespace Imucap
         public static Quat SegmentRotation(Quat qWorldSegment)
         {
             return Rotation(qWorldSegment) * new Quat(kHalfSqrt2, 0f, kHalfSqrt2, 0f);
+        }
+
+        /// <summary>The inverse of Position (the same swap): a Unity point back to ENU, e.g. for SetHandPose.</summary>
+        public static Vec3 EnuPosition(Vec3 unity) { return new Vec3(unity.X, unity.Z, unity.Y); }
+
+        /// <summary>The inverse of SegmentRotation: a Unity world rotation of an avatar bone relative to its T-pose
+        /// facing +z back to q_world_segment, e.g. a VR controller's pose for SetHandPose.</summary>
+        public static Quat SegmentRotationFromUnity(Quat unity)
+        {
+            return Rotation(unity * new Quat(kHalfSqrt2, 0f, -kHalfSqrt2, 0f));
         }
     }
 }

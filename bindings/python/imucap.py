@@ -51,6 +51,11 @@ HAND_LEFT, HAND_RIGHT = 0, 1
 SEGMENT_PRESENT, SEGMENT_DRIVEN, SEGMENT_ALIGNED = 1 << 0, 1 << 1, 1 << 2
 SEGMENT_GYRO_CALIBRATED, SEGMENT_MAG_CALIBRATED, SEGMENT_MAG_DISTURBED = 1 << 3, 1 << 4, 1 << 5
 SEGMENT_AT_REST, SEGMENT_HAS_END = 1 << 6, 1 << 7
+SEGMENT_PLACED, SEGMENT_TRACKED = 1 << 8, 1 << 9
+SEGMENT_STALE, SEGMENT_LOST = 1 << 10, 1 << 11
+
+(CONFIGURATION_FULL, CONFIGURATION_UPPER, CONFIGURATION_LOWER, CONFIGURATION_HANDS, CONFIGURATION_LEFT_HAND,
+ CONFIGURATION_RIGHT_HAND) = range(6)
 
 OBJECT_GRABBABLE, OBJECT_HELD_LEFT, OBJECT_HELD_RIGHT, OBJECT_TOUCHED, OBJECT_FALLING = 1, 2, 4, 8, 16
 
@@ -189,7 +194,7 @@ class SessionConfig(ctypes.Structure):
 
 class SimulatorConfig(ctypes.Structure):
     """Start from SimulatorConfig.default(); fields and defaults as imucap_simulator_config."""
-    _fields_ = [("struct_size", c_u32), ("sample_rate_hz", c_u16), ("reserved0", c_u16), ("seed", c_u64),
+    _fields_ = [("struct_size", c_u32), ("sample_rate_hz", c_u16), ("configuration", c_u16), ("seed", c_u64),
                 ("height_m", c_float), ("hold_tpose_s", c_float), ("motion", ctypes.c_char * PATH_SIZE)]
 
     @classmethod
@@ -267,6 +272,8 @@ def _lib():
         "imucap_session_poll": (c_i32, [session_p, p(Frame)]),
         "imucap_session_calibrate": (c_i32, [session_p, c_i32]),
         "imucap_session_cancel_calibration": (c_i32, [session_p]),
+        "imucap_session_set_hand_pose": (c_i32, [session_p, c_i32, p(c_float), p(c_float)]),
+        "imucap_session_clear_hand_pose": (c_i32, [session_p, c_i32]),
         "imucap_session_load_scene": (c_i32, [session_p, ctypes.c_char_p]),
         "imucap_session_load_scene_file": (c_i32, [session_p, ctypes.c_char_p]),
         "imucap_session_start_recording": (c_i32, [session_p, ctypes.c_char_p]),
@@ -420,6 +427,18 @@ class Session:
 
     def cancel_calibration(self):
         self._check(_lib().imucap_session_cancel_calibration(self._h()))
+
+    def set_hand_pose(self, hand, position_m, q_world_hand=None):
+        """A tracker's pose for a hand whose arm has no sensor (HAND_LEFT or HAND_RIGHT): the wrist at position_m
+        (x, y, z world ENU metres) and, when given, the hand turned to q_world_hand (w, x, y, z). Does not wait;
+        applied before the next frame (imucap_session_set_hand_pose)."""
+        position = (c_float * 3)(*position_m)
+        rotation = None if q_world_hand is None else (c_float * 4)(*q_world_hand)
+        self._check(_lib().imucap_session_set_hand_pose(self._h(), hand, position, rotation))
+
+    def clear_hand_pose(self, hand):
+        """Releases the hand from its tracker pose: back to its configured place."""
+        self._check(_lib().imucap_session_clear_hand_pose(self._h(), hand))
 
     def load_scene(self, scene_json):
         self._check(_lib().imucap_session_load_scene(self._h(), scene_json.encode()))

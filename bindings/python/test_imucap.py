@@ -159,6 +159,40 @@ class Simulator(unittest.TestCase):
             self.assertFalse(session.poll(frame))
             self.assertEqual(frame.hardware.phase, imucap.LINK_STOPPED)
 
+    def test_a_tracker_pose_places_a_glove_of_a_hands_only_suit(self):
+        with imucap.Session() as session:
+            with self.assertRaises(imucap.ImucapError) as raised:
+                session.set_hand_pose(imucap.HAND_LEFT, (0.0, 0.5, 1.2))
+            self.assertEqual(raised.exception.code, imucap.ERROR_STATE)
+            session.connect_simulator(configuration=imucap.CONFIGURATION_HANDS)
+            frame = imucap.Frame.new()
+            self.assertTrue(poll_until(session, frame, lambda f: f.frame_index > 0, 20.0))
+            self.assertEqual(frame.hardware.nodes_ok, 32)
+            hand = frame.segments[imucap.NODE_RIGHT_HAND]
+            self.assertTrue(hand.flags & imucap.SEGMENT_DRIVEN)
+            self.assertTrue(hand.flags & imucap.SEGMENT_PLACED)
+            self.assertFalse(hand.flags & imucap.SEGMENT_TRACKED)
+            with self.assertRaises(imucap.ImucapError) as raised:
+                session.set_hand_pose(5, (0.0, 0.5, 1.2))
+            self.assertEqual(raised.exception.code, imucap.ERROR_INVALID_ARGUMENT)
+            with self.assertRaises(imucap.ImucapError) as raised:
+                session.set_hand_pose(imucap.HAND_RIGHT, (0.0, 0.5, 1.2), (0.0, 0.0, 0.0, 0.0))
+            self.assertEqual(raised.exception.code, imucap.ERROR_INVALID_ARGUMENT)
+
+            wrist = (0.2, 0.6, 1.25)
+            turn = (math.cos(0.4), 0.0, math.sin(0.4), 0.0)  # 0.8 rad about north
+            session.set_hand_pose(imucap.HAND_RIGHT, wrist, turn)
+            self.assertTrue(poll_until(session, frame, lambda f: f.segments[imucap.NODE_RIGHT_HAND].flags &
+                                       imucap.SEGMENT_TRACKED, 10.0))
+            hand = frame.segments[imucap.NODE_RIGHT_HAND]
+            for got, want in zip(hand.joint_m.tuple(), wrist):
+                self.assertAlmostEqual(got, want, places=5)
+            self.assertLess(angle_deg(hand.q_world_segment, imucap.Quat(*turn)), 0.1)
+            session.clear_hand_pose(imucap.HAND_RIGHT)
+            self.assertTrue(poll_until(session, frame, lambda f: not f.segments[imucap.NODE_RIGHT_HAND].flags &
+                                       imucap.SEGMENT_TRACKED, 10.0))
+            self.assertTrue(frame.segments[imucap.NODE_RIGHT_HAND].flags & imucap.SEGMENT_PLACED)
+
     def test_records_and_loads_a_scene(self):
         scene = ('{"gravity": false, "objects": [{"id": "ball", "shape": {"type": "sphere", "radius_m": 0.05}, '
                  '"position_m": [0.5, 0.5, 1.0], "tags": ["grabbable"]}]}')

@@ -41,6 +41,7 @@ imucap_add_library(runtime
 # The solver and the session (the simulated suit drives them; only tests link imucap::sim).
 imucap_add_test(runtime_solver_tests
   SOURCES tests/snapshot_channel_test.cpp tests/subscribers_test.cpp tests/solver_test.cpp
+    tests/hand_placement_test.cpp tests/data_gap_test.cpp
   DEPS imucap::runtime imucap::sim LABELS runtime)
 if(TARGET runtime_solver_tests)
   target_include_directories(runtime_solver_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)  # the consumer slots

@@ -5,7 +5,9 @@ Run by scripts/check_bvh:
         [--frame N]
 
 Checks: the importer finishes without an error or a warning, the armature has one bone per BVH joint, the scene's
-frame range holds every frame, and the posed body stands upright (head above hips above feet). With --render, every
+frame range holds every frame, and the posed body stands upright (head above hips above feet). With --partial (a
+skeleton with parts left out, e.g. legs), the upright check uses the bones that are there: the head, else the
+shoulders, above the hips, and the hips above the feet when there are feet. With --render, every
 bone becomes a capsule (the head a sphere) at the chosen frame and the workbench engine renders the body from the
 front, three quarters to its left, to a PNG.
 """
@@ -21,10 +23,13 @@ from mathutils import Vector
 
 def arguments():
     argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
-    out = {"file": None, "render": None, "frame": None}
+    out = {"file": None, "render": None, "frame": None, "partial": False}
     i = 0
     while i < len(argv):
-        if argv[i] == "--render":
+        if argv[i] == "--partial":
+            out["partial"] = True
+            i += 1
+        elif argv[i] == "--render":
             out["render"] = argv[i + 1]
             i += 2
         elif argv[i] == "--frame":
@@ -91,18 +96,50 @@ def main():
             fail(f"no bone {name}")
         return arm.matrix_world @ (pb.tail if tail else pb.head)
 
+    absent = [n for n in ("Head", "LeftFoot", "RightFoot", "LeftArm", "RightArm") if arm.pose.bones.get(n) is None]
+    if absent and not args["partial"]:
+        fail(f"no bone {absent[0]} (a skeleton with parts left out needs --partial)")
     for frame in (scene.frame_start, (scene.frame_start + scene.frame_end) // 2, scene.frame_end):
         scene.frame_set(frame)
-        hips, head = world("Hips"), world("Head", tail=True)
-        feet = min(world("LeftFoot").z, world("RightFoot").z)
-        stature = head.z - feet
-        if not (head.z - hips.z > 0.25 * stature and hips.z - feet > 0.3 * stature):
-            fail(f"frame {frame}: not upright (head {head.z:.2f}, hips {hips.z:.2f}, feet {feet:.2f})")
+        if not absent:
+            hips, head = world("Hips"), world("Head", tail=True)
+            feet = min(world("LeftFoot").z, world("RightFoot").z)
+            stature = head.z - feet
+            if not (head.z - hips.z > 0.25 * stature and hips.z - feet > 0.3 * stature):
+                fail(f"frame {frame}: not upright (head {head.z:.2f}, hips {hips.z:.2f}, feet {feet:.2f})")
+        else:
+            partial_upright(arm, frame, world)
 
+    shape = "upright" if not absent else "upright where present (no " + ", ".join(absent) + ")"
     print(f"Blender {bpy.app.version_string}: imported {path}: {bones} bones, frames "
-          f"{scene.frame_start}..{scene.frame_end} at {scene.render.fps / scene.render.fps_base:.3f} fps, upright")
+          f"{scene.frame_start}..{scene.frame_end} at {scene.render.fps / scene.render.fps_base:.3f} fps, {shape}")
     if args["render"]:
         render(arm, args["render"], args["frame"] if args["frame"] is not None else scene.frame_start)
+
+
+def partial_upright(arm, frame, world):
+    """A skeleton with parts left out stands upright on what it has: the head (else the higher shoulder) well above
+    the hips, at least half its rest height above them, and the hips above the feet when it has feet."""
+    bones = arm.pose.bones
+    mw = arm.matrix_world
+
+    def rest_z(name, tail=False):
+        bone = arm.data.bones[name]
+        return (mw @ (bone.tail_local if tail else bone.head_local)).z
+
+    top_names = ["Head"] if bones.get("Head") is not None else [n for n in ("LeftArm", "RightArm") if bones.get(n)]
+    hips = world("Hips")
+    if top_names:
+        top = max(world(n, tail=(n == "Head")).z for n in top_names)
+        rest = max(rest_z(n, tail=(n == "Head")) for n in top_names) - rest_z("Hips")
+        if not top - hips.z > 0.5 * rest:
+            fail(f"frame {frame}: not upright ({'/'.join(top_names)} {top:.2f}, hips {hips.z:.2f}, rest height "
+                 f"{rest:.2f} above the hips)")
+    feet = [world(n).z for n in ("LeftFoot", "RightFoot") if bones.get(n) is not None]
+    if feet:
+        rest_leg = rest_z("Hips") - min(rest_z(n) for n in ("LeftFoot", "RightFoot") if bones.get(n) is not None)
+        if not hips.z - min(feet) > 0.5 * rest_leg:
+            fail(f"frame {frame}: the hips ({hips.z:.2f}) are not well above the feet ({min(feet):.2f})")
 
 
 def capsule(a, b, radius, color):
@@ -143,7 +180,9 @@ def render(arm, out_path, frame):
     centre = (lo + hi) / 2
     height = hi.z - lo.z
     # The body's forward direction: its left (LeftArm - RightArm) crossed with up.
-    left = (mw @ arm.pose.bones["LeftArm"].head) - (mw @ arm.pose.bones["RightArm"].head)
+    pair = ("LeftArm", "RightArm") if arm.pose.bones.get("LeftArm") and arm.pose.bones.get("RightArm") else \
+        ("LeftUpLeg", "RightUpLeg")
+    left = (mw @ arm.pose.bones[pair[0]].head) - (mw @ arm.pose.bones[pair[1]].head)
     forward = left.cross(Vector((0, 0, 1)))
     forward.z = 0
     forward.normalize()

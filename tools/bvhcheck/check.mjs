@@ -1,7 +1,10 @@
 // Loads a BVH file with three.js's BVHLoader (the loader web apps use) and checks what a viewer would show:
 // every joint becomes a bone, the clip has every frame, no value is NaN, the body stands upright (head above
 // hips above feet), left and right are apart, and the hands carry fingers. Any console warning or error from
-// three.js fails the check. Usage: node check.mjs FILE.bvh [--json]
+// three.js fails the check. With --partial (a skeleton with parts left out, e.g. the legs of an upper-body suit) the
+// body checks use the bones that are there: the head, else the shoulders, above the hips; the hips above the feet
+// when there are feet; shoulders, hands and fingers only when present. Usage: node check.mjs FILE.bvh [--json]
+// [--partial]
 //
 // Exit codes: 0 passed, 1 a check failed, 2 usage.
 
@@ -12,6 +15,7 @@ import { BVHLoader } from 'three/examples/jsm/loaders/BVHLoader.js';
 const args = process.argv.slice(2);
 const file = args.find((a) => !a.startsWith('--'));
 const asJson = args.includes('--json');
+const partial = args.includes('--partial');
 if (!file) {
   console.error('usage: node check.mjs FILE.bvh [--json]');
   process.exit(2);
@@ -72,8 +76,25 @@ const world = (name) => {
   const bone = byName(name);
   return bone ? new THREE.Vector3().setFromMatrixPosition(bone.matrixWorld) : null;
 };
+const usual = ['Hips', 'Head', 'LeftFoot', 'RightFoot', 'LeftHand', 'RightHand', 'LeftArm', 'RightArm'];
+const absent = usual.filter((name) => !byName(name));
+if (absent.length > 0 && !partial) {
+  failures.push(`missing ${absent.join(', ')} (a skeleton with parts left out needs --partial)`);
+}
+check(!absent.includes('Hips'), 'no Hips bone');
+const restHeight = (name) => {
+  // The rest pose: bone positions before any animation is applied.
+  const bone = byName(name);
+  return bone ? new THREE.Vector3().setFromMatrixPosition(bone.matrixWorld).y : null;
+};
+holder.updateMatrixWorld(true);
+const restTop = absent.includes('Head')
+  ? Math.max(restHeight('LeftArm') ?? -Infinity, restHeight('RightArm') ?? -Infinity)
+  : restHeight('Head');
+const restHips = restHeight('Hips');
+const restFeet = Math.min(restHeight('LeftFoot') ?? Infinity, restHeight('RightFoot') ?? Infinity);
 const poses = [];
-for (const f of [0, 0.5, 1]) {
+for (const f of absent.length === 0 ? [0, 0.5, 1] : []) {
   const t = f * clip.duration;
   mixer.setTime(t);
   holder.updateMatrixWorld(true);
@@ -106,6 +127,29 @@ for (const f of [0, 0.5, 1]) {
   check(pose.shoulder_width > 0.1 * stature, `t=${pose.t_s}: shoulders only ${pose.shoulder_width} apart`);
   check(pose.hands_apart > 0.05 * stature, `t=${pose.t_s}: hands only ${pose.hands_apart} apart`);
 }
+for (const f of (absent.length > 0 && partial) ? [0, 0.5, 1] : []) {
+  const t = f * clip.duration;
+  mixer.setTime(t);
+  holder.updateMatrixWorld(true);
+  const hips = world('Hips');
+  const tops = absent.includes('Head') ? ['LeftArm', 'RightArm'].map(world).filter((p) => p) : [world('Head')];
+  const feet = ['LeftFoot', 'RightFoot'].map(world).filter((p) => p);
+  const pose = { t_s: Number(t.toFixed(3)), hips_height: Number(hips.y.toFixed(1)) };
+  if (tops.length > 0 && Number.isFinite(restTop)) {
+    const top = Math.max(...tops.map((p) => p.y));
+    pose.top_height = Number(top.toFixed(1));
+    check(top - hips.y > 0.5 * (restTop - restHips), `t=${pose.t_s}: the upper body is not well above the hips`);
+  }
+  if (feet.length > 0 && Number.isFinite(restFeet)) {
+    const low = Math.min(...feet.map((p) => p.y));
+    pose.feet_height = Number(low.toFixed(1));
+    check(hips.y - low > 0.5 * (restHips - restFeet), `t=${pose.t_s}: the hips are not well above the feet`);
+  }
+  const lhand = world('LeftHand');
+  const rhand = world('RightHand');
+  if (lhand && rhand) pose.hands_apart = Number(lhand.distanceTo(rhand).toFixed(1));
+  poses.push(pose);
+}
 const fingers = ['Thumb', 'Index', 'Middle', 'Ring', 'Pinky'];
 const fingerBones = skeleton.bones.filter((b) => fingers.some((f) => b.name.includes(`Hand${f}`))).length;
 
@@ -125,9 +169,10 @@ const summary = {
 if (asJson) {
   console.log(JSON.stringify(summary, null, 2));
 } else {
+  const top = absent.length > 0 ? `upper body ${poses[0]?.top_height} (no ${absent.join(', ')})`
+    : `head ${poses[0]?.head_height}`;
   console.log(`three.js BVHLoader: ${summary.bones} bones (${fingerBones} finger bones), ${summary.frames} frames at ` +
-    `${summary.fps} fps, ${summary.tracks} tracks; hips ${poses[0]?.hips_height}, head ` +
-    `${poses[0]?.head_height} (file units) at t=0`);
+    `${summary.fps} fps, ${summary.tracks} tracks; hips ${poses[0]?.hips_height}, ${top} (file units) at t=0`);
   for (const f of failures) console.error(`bvhcheck: FAIL: ${f}`);
 }
 process.exit(failures.length === 0 ? 0 : 1);

@@ -9,11 +9,13 @@
 
 #include "imucap/body/topology.hpp"
 
+#include <cmath>
 #include <cstring>
 #include <exception>
 #include <fstream>
 #include <memory>
 #include <new>
+#include <optional>
 #include <sstream>
 #include <string>
 
@@ -78,6 +80,14 @@ Outcome checkSize(std::uint32_t given, std::size_t expected, const char* type) {
 }
 
 bool validNode(std::int32_t node) { return node >= 0 && node < IMUCAP_NODE_COUNT; }
+
+Outcome checkHand(std::int32_t hand) {
+  if (hand == IMUCAP_HAND_LEFT || hand == IMUCAP_HAND_RIGHT) return success();
+  return failure(IMUCAP_ERROR_INVALID_ARGUMENT,
+                 "hand must be IMUCAP_HAND_LEFT (0) or IMUCAP_HAND_RIGHT (1), not " + std::to_string(hand));
+}
+
+body::Side sideOf(std::int32_t hand) { return hand == IMUCAP_HAND_LEFT ? body::Side::Left : body::Side::Right; }
 
 Outcome readFile(const char* path, std::string& out) {
   std::ifstream in(path, std::ios::binary);
@@ -289,6 +299,44 @@ int32_t imucap_session_calibrate(imucap_session* session, int32_t step) {
 int32_t imucap_session_cancel_calibration(imucap_session* session) {
   if (session == nullptr) return IMUCAP_ERROR_INVALID_ARGUMENT;
   return guarded(session, [&]() -> Outcome { return session->cancelCalibration(); });
+}
+
+int32_t imucap_session_set_hand_pose(imucap_session* session, int32_t hand, const float position_m[3],
+                                     const float q_world_hand[4]) {
+  if (session == nullptr) return IMUCAP_ERROR_INVALID_ARGUMENT;
+  return guarded(session, [&]() -> Outcome {
+    if (Outcome o = imucap::capi::checkHand(hand); !o.ok()) return o;
+    if (position_m == nullptr) return nullArgument("position_m");
+    for (int i = 0; i < 3; ++i) {
+      if (!std::isfinite(position_m[i])) {
+        return failure(IMUCAP_ERROR_INVALID_ARGUMENT, "position_m[" + std::to_string(i) + "] is not finite");
+      }
+    }
+    imucap::body::HandPose pose;
+    pose.wrist_m = imucap::Vec3(position_m[0], position_m[1], position_m[2]);
+    if (q_world_hand != nullptr) {
+      double norm2 = 0.0;
+      for (int i = 0; i < 4; ++i) {
+        if (!std::isfinite(q_world_hand[i])) {
+          return failure(IMUCAP_ERROR_INVALID_ARGUMENT, "q_world_hand[" + std::to_string(i) + "] is not finite");
+        }
+        norm2 += static_cast<double>(q_world_hand[i]) * static_cast<double>(q_world_hand[i]);
+      }
+      if (!(norm2 > 1e-12)) {
+        return failure(IMUCAP_ERROR_INVALID_ARGUMENT, "q_world_hand is not a rotation (its length is 0)");
+      }
+      pose.q_world_hand = imucap::Quat(q_world_hand[0], q_world_hand[1], q_world_hand[2], q_world_hand[3]);
+    }
+    return session->setHandPose(imucap::capi::sideOf(hand), pose);
+  });
+}
+
+int32_t imucap_session_clear_hand_pose(imucap_session* session, int32_t hand) {
+  if (session == nullptr) return IMUCAP_ERROR_INVALID_ARGUMENT;
+  return guarded(session, [&]() -> Outcome {
+    if (Outcome o = imucap::capi::checkHand(hand); !o.ok()) return o;
+    return session->setHandPose(imucap::capi::sideOf(hand), std::nullopt);
+  });
 }
 
 int32_t imucap_session_load_scene(imucap_session* session, const char* scene_json) {

@@ -25,6 +25,10 @@ static_assert(static_cast<unsigned>(IMUCAP_SEGMENT_MAG_CALIBRATED) == runtime::k
 static_assert(static_cast<unsigned>(IMUCAP_SEGMENT_MAG_DISTURBED) == runtime::kSegmentMagDisturbed);
 static_assert(static_cast<unsigned>(IMUCAP_SEGMENT_AT_REST) == runtime::kSegmentAtRest);
 static_assert(static_cast<unsigned>(IMUCAP_SEGMENT_HAS_END) == runtime::kSegmentHasEnd);
+static_assert(static_cast<unsigned>(IMUCAP_SEGMENT_PLACED) == runtime::kSegmentPlaced);
+static_assert(static_cast<unsigned>(IMUCAP_SEGMENT_TRACKED) == runtime::kSegmentTracked);
+static_assert(static_cast<unsigned>(IMUCAP_SEGMENT_STALE) == runtime::kSegmentStale);
+static_assert(static_cast<unsigned>(IMUCAP_SEGMENT_LOST) == runtime::kSegmentLost);
 static_assert(static_cast<unsigned>(IMUCAP_OBJECT_GRABBABLE) == runtime::kObjectGrabbable);
 static_assert(static_cast<unsigned>(IMUCAP_OBJECT_HELD_LEFT) == runtime::kObjectHeldLeft);
 static_assert(static_cast<unsigned>(IMUCAP_OBJECT_HELD_RIGHT) == runtime::kObjectHeldRight);

@@ -113,6 +113,7 @@ Outcome SessionHandle::startSession(runtime::SessionParams params, BeforeStart&&
   last_stats_ = imucap_stats{};
   const std::lock_guard lock(channel_mutex_);
   channel_ = std::move(channel);
+  pose_target_ = session_.get();
   return success();
 }
 
@@ -157,6 +158,7 @@ void SessionHandle::stopLocked() {
   {
     const std::lock_guard lock(channel_mutex_);
     channel_.reset();
+    pose_target_ = nullptr;
   }
   if (session_) {
     last_stats_ = collectLocked();
@@ -222,6 +224,16 @@ Outcome SessionHandle::loadScene(std::string scene_json) {
   }
   scene_json_ = std::move(scene_json);
   return success();
+}
+
+Outcome SessionHandle::setHandPose(body::Side side, std::optional<body::HandPose> pose) {
+  // Not under control_mutex_ (connect holds it for seconds): the session only keeps the pose for its next frame,
+  // and stopLocked() clears pose_target_ under channel_mutex_ before it stops the session.
+  const std::lock_guard lock(channel_mutex_);
+  if (pose_target_ == nullptr) {
+    return stateError("not connected; call imucap_session_connect or imucap_session_connect_simulator");
+  }
+  return fromStatus(pose_target_->setHandPose(side, std::move(pose)));
 }
 
 Outcome SessionHandle::startRecording(const std::string& path) {

@@ -16,6 +16,7 @@
 #include <cstdint>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <unordered_map>
@@ -42,6 +43,8 @@ class SessionHandle {
   Outcome calibrate(runtime::CalibrationStep step);
   Outcome cancelCalibration();
   Outcome loadScene(std::string scene_json);
+  /// A tracker's hand pose (empty: released); never waits for the control calls.
+  Outcome setHandPose(body::Side side, std::optional<body::HandPose> pose);
   Outcome startRecording(const std::string& path);
   Outcome stopRecording();
   void stats(imucap_stats& out);
@@ -72,8 +75,9 @@ class SessionHandle {
   bool recording_ = false;
   imucap_stats last_stats_{};
 
-  std::mutex channel_mutex_;  // held only to copy or swap the pointer
+  std::mutex channel_mutex_;  // held only to copy or swap the pointers, or to hand a pose to the session
   std::shared_ptr<runtime::SnapshotChannel> channel_;
+  runtime::Session* pose_target_ = nullptr;  // session_ while it runs, for setHandPose (under channel_mutex_)
   std::mutex poll_mutex_;     // polls never wait for each other: try_lock
   std::atomic<std::uint64_t> polls_{0};
 

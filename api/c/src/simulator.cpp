@@ -1,5 +1,7 @@
 #include "simulator.hpp"
 
+#include "imucap/body/configuration.hpp"
+#include "imucap/body/sensor_map.hpp"
 #include "imucap/sim/body_motion.hpp"
 
 #include <cmath>
@@ -8,6 +10,14 @@
 
 namespace imucap::capi {
 namespace {
+
+// IMUCAP_CONFIGURATION_* index body::kSuitConfigurations.
+static_assert(body::kSuitConfigurations[IMUCAP_CONFIGURATION_FULL] == body::SuitConfiguration::Full);
+static_assert(body::kSuitConfigurations[IMUCAP_CONFIGURATION_UPPER] == body::SuitConfiguration::Upper);
+static_assert(body::kSuitConfigurations[IMUCAP_CONFIGURATION_LOWER] == body::SuitConfiguration::Lower);
+static_assert(body::kSuitConfigurations[IMUCAP_CONFIGURATION_HANDS] == body::SuitConfiguration::Hands);
+static_assert(body::kSuitConfigurations[IMUCAP_CONFIGURATION_LEFT_HAND] == body::SuitConfiguration::LeftHand);
+static_assert(body::kSuitConfigurations[IMUCAP_CONFIGURATION_RIGHT_HAND] == body::SuitConfiguration::RightHand);
 
 /// 0 at s <= 0, 1 at s >= 1, with zero first and second derivatives at both ends.
 double smootherStep(double s) {
@@ -121,8 +131,15 @@ Result<sim::SuitParams> simulatorParams(const imucap_simulator_config& config, s
     return invalid("hold_tpose_s must be 0..3600 s, not " + std::to_string(config.hold_tpose_s));
   }
 
+  if (config.configuration >= body::kSuitConfigurations.size()) {
+    return invalid("configuration must be IMUCAP_CONFIGURATION_FULL..IMUCAP_CONFIGURATION_RIGHT_HAND (0..5), not " +
+                   std::to_string(config.configuration));
+  }
+
   sim::SuitParams p;
   p.name = "imucap-builtin-sim";
+  p.fitted_mask = body::SensorMap::defaultMap().channelMask(
+      body::nodesOf(body::kSuitConfigurations[config.configuration]));
   p.broadcast = false;
   p.discovery_port = discovery_port;
   p.announce_targets = {"127.0.0.1:" + std::to_string(discovery_port)};

@@ -186,6 +186,22 @@ static void test_bad_arguments(void) {
   CHECK_CODE(imucap_session_calibrate(session, 9), IMUCAP_ERROR_INVALID_ARGUMENT);
   CHECK_CODE(imucap_session_start_recording(session, "/tmp/never.rec"), IMUCAP_ERROR_STATE);
   CHECK_CODE(imucap_session_stop_recording(session), IMUCAP_ERROR_STATE);
+  {
+    const float wrist[3] = {0.0f, 0.4f, 1.1f};
+    const float nan_wrist[3] = {0.0f, NAN, 1.1f};
+    const float zero[4] = {0.0f, 0.0f, 0.0f, 0.0f};
+    CHECK_CODE(imucap_session_set_hand_pose(NULL, IMUCAP_HAND_LEFT, wrist, NULL), IMUCAP_ERROR_INVALID_ARGUMENT);
+    CHECK_CODE(imucap_session_set_hand_pose(session, IMUCAP_HAND_LEFT, wrist, NULL), IMUCAP_ERROR_STATE);
+    CHECK_CODE(imucap_session_clear_hand_pose(session, IMUCAP_HAND_RIGHT), IMUCAP_ERROR_STATE);
+    CHECK_CODE(imucap_session_set_hand_pose(session, 2, wrist, NULL), IMUCAP_ERROR_INVALID_ARGUMENT);
+    CHECK(strstr(imucap_last_error_message(session), "IMUCAP_HAND_LEFT") != NULL);
+    CHECK_CODE(imucap_session_clear_hand_pose(session, -1), IMUCAP_ERROR_INVALID_ARGUMENT);
+    CHECK_CODE(imucap_session_set_hand_pose(session, IMUCAP_HAND_LEFT, NULL, NULL), IMUCAP_ERROR_INVALID_ARGUMENT);
+    CHECK_CODE(imucap_session_set_hand_pose(session, IMUCAP_HAND_LEFT, nan_wrist, NULL),
+               IMUCAP_ERROR_INVALID_ARGUMENT);
+    CHECK(strstr(imucap_last_error_message(session), "position_m[1]") != NULL);
+    CHECK_CODE(imucap_session_set_hand_pose(session, IMUCAP_HAND_LEFT, wrist, zero), IMUCAP_ERROR_INVALID_ARGUMENT);
+  }
   CHECK_CODE(imucap_session_connect(session, NULL), IMUCAP_ERROR_INVALID_ARGUMENT);
   CHECK_CODE(imucap_session_connect(session, "not-a-device"), IMUCAP_ERROR_INVALID_ARGUMENT);
   CHECK_CODE(imucap_session_load_scene(session, "{ not json"), IMUCAP_ERROR_INVALID_ARGUMENT);
@@ -201,6 +217,10 @@ static void test_bad_arguments(void) {
     imucap_simulator_config_init(&sim);
     sim.sample_rate_hz = 300;
     CHECK_CODE(imucap_session_connect_simulator(session, &sim), IMUCAP_ERROR_INVALID_ARGUMENT);
+    imucap_simulator_config_init(&sim);
+    sim.configuration = 6;
+    CHECK_CODE(imucap_session_connect_simulator(session, &sim), IMUCAP_ERROR_INVALID_ARGUMENT);
+    CHECK(strstr(imucap_last_error_message(session), "configuration") != NULL);
     imucap_simulator_config_init(&sim);
     sim.struct_size = 8;
     CHECK_CODE(imucap_session_connect_simulator(session, &sim), IMUCAP_ERROR_ABI_MISMATCH);
@@ -293,6 +313,95 @@ static void test_simulator_session(void) {
   imucap_session_destroy(session);
 }
 
+static float distance_m(const imucap_vec3* a, const float b[3]) {
+  const float dx = a->x - b[0], dy = a->y - b[1], dz = a->z - b[2];
+  return sqrtf(dx * dx + dy * dy + dz * dz);
+}
+
+typedef struct hand_wait {
+  int node;
+  int flag;
+  int set;
+} hand_wait;
+
+static int hand_flag(const imucap_frame* frame, const void* arg) {
+  const hand_wait* w = (const hand_wait*)arg;
+  return ((frame->segments[w->node].flags & w->flag) != 0) == (w->set != 0);
+}
+
+/* Gloves only: the hands float at their place in front of the body; a tracker pose moves the left wrist and turns
+ * the hand (its fingers with it); clearing it brings the hand back. */
+static void test_hands_only_tracker_pose(void) {
+  imucap_session* session = NULL;
+  imucap_simulator_config sim;
+  imucap_frame frame;
+  const float wrist[3] = {-0.25f, 0.6f, 1.3f};
+  const float moved[3] = {0.1f, 0.5f, 1.0f};
+  const float c = 0.70710678f;
+  const float quarter_turn[4] = {c, 0.0f, 0.0f, c}; /* 90 degrees about up: facing north, palm down */
+  const imucap_quat expected = {c, 0.0f, 0.0f, c};
+  hand_wait wait;
+  imucap_vec3 place;
+  int i;
+
+  REQUIRE(imucap_session_create(NULL, &session) == IMUCAP_OK, NULL);
+  imucap_simulator_config_init(&sim);
+  sim.configuration = IMUCAP_CONFIGURATION_HANDS;
+  REQUIRE(imucap_session_connect_simulator(session, &sim) == IMUCAP_OK, session);
+  imucap_frame_init(&frame);
+  REQUIRE(poll_until(session, &frame, solved, NULL, 20.0), session);
+  CHECK(frame.hardware.nodes_ok == 32);
+  CHECK((frame.segments[IMUCAP_NODE_LEFT_HAND].flags & IMUCAP_SEGMENT_DRIVEN) != 0);
+  CHECK((frame.segments[IMUCAP_NODE_LEFT_FOREARM].flags & IMUCAP_SEGMENT_DRIVEN) == 0);
+  CHECK((frame.segments[IMUCAP_NODE_LEFT_HAND].flags & IMUCAP_SEGMENT_PLACED) != 0);
+  CHECK((frame.segments[IMUCAP_NODE_LEFT_HAND].flags & IMUCAP_SEGMENT_TRACKED) == 0);
+  /* The default place: in front of the pelvis (north of it) at about elbow height, the left hand to the west. */
+  place = frame.segments[IMUCAP_NODE_LEFT_HAND].joint_m;
+  CHECK(place.y > frame.root_m.y + 0.3f);
+  CHECK(place.x < frame.segments[IMUCAP_NODE_RIGHT_HAND].joint_m.x - 0.3f);
+  CHECK(place.z > frame.root_m.z + 0.1f);
+
+  CHECK_CODE(imucap_session_set_hand_pose(session, IMUCAP_HAND_LEFT, wrist, quarter_turn), IMUCAP_OK);
+  wait.node = IMUCAP_NODE_LEFT_HAND;
+  wait.flag = IMUCAP_SEGMENT_TRACKED;
+  wait.set = 1;
+  REQUIRE(poll_until(session, &frame, hand_flag, &wait, 10.0), session);
+  CHECK(distance_m(&frame.segments[IMUCAP_NODE_LEFT_HAND].joint_m, wrist) < 1e-5f);
+  CHECK(angle_deg(&frame.segments[IMUCAP_NODE_LEFT_HAND].q_world_segment, &expected) < 0.1);
+  /* The fingers hang from the tracked wrist. */
+  for (i = IMUCAP_NODE_LEFT_HAND + 1; i < IMUCAP_NODE_RIGHT_HAND; ++i) {
+    CHECK(distance_m(&frame.segments[i].joint_m, wrist) < 0.25f);
+  }
+  /* The right hand keeps its place. */
+  CHECK((frame.segments[IMUCAP_NODE_RIGHT_HAND].flags & IMUCAP_SEGMENT_TRACKED) == 0);
+
+  /* A position only: the glove turns the hand again. */
+  CHECK_CODE(imucap_session_set_hand_pose(session, IMUCAP_HAND_LEFT, moved, NULL), IMUCAP_OK);
+  {
+    const double end = now_s() + 10.0;
+    while (now_s() < end) {
+      if (imucap_session_poll(session, &frame) == 1 &&
+          distance_m(&frame.segments[IMUCAP_NODE_LEFT_HAND].joint_m, moved) < 1e-5f) {
+        break;
+      }
+      sleep_ms(5);
+    }
+  }
+  CHECK(distance_m(&frame.segments[IMUCAP_NODE_LEFT_HAND].joint_m, moved) < 1e-5f);
+  CHECK((frame.segments[IMUCAP_NODE_LEFT_HAND].flags & IMUCAP_SEGMENT_TRACKED) != 0);
+
+  CHECK_CODE(imucap_session_clear_hand_pose(session, IMUCAP_HAND_LEFT), IMUCAP_OK);
+  wait.set = 0;
+  REQUIRE(poll_until(session, &frame, hand_flag, &wait, 10.0), session);
+  CHECK((frame.segments[IMUCAP_NODE_LEFT_HAND].flags & IMUCAP_SEGMENT_PLACED) != 0);
+  {
+    const float at[3] = {place.x, place.y, place.z};
+    CHECK(distance_m(&frame.segments[IMUCAP_NODE_LEFT_HAND].joint_m, at) < 0.01f);
+  }
+  drain_log(session);
+  imucap_session_destroy(session);
+}
+
 /* Destroy while a calibration step and a recording are running, right after connecting. */
 static void test_destroy_with_pending_work(void) {
   imucap_session* session = NULL;
@@ -330,6 +439,7 @@ int main(void) {
   test_globals();
   test_bad_arguments();
   test_simulator_session();
+  test_hands_only_tracker_pose();
   test_destroy_with_pending_work();
   if (failures != 0) {
     fprintf(stderr, "%d check(s) failed\n", failures);

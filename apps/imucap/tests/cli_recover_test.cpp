@@ -122,6 +122,48 @@ TEST_F(Recover, AKilledRecorderLosesAtMostTheOpenBlockAndItsFileReplaysCleanly) 
   EXPECT_EQ(replay.json["damaged"].get<std::string>(), "");
 }
 
+TEST_F(Recover, AHostKilledInTheMiddleOfASessionIsReplacedByANewHostWithoutRestartingTheSuit) {
+  // The host process dies with SIGKILL while the suit streams (no Goodbye); a new host process, started at once,
+  // finds the same suit, claims it and records: the suit gave the dead session up by itself.
+  const std::uint16_t port = freeUdpPort();
+  ChildProcess sim(kImucap,
+                   {"sim", "--rate", "200", "--no-broadcast", "--discovery-port", std::to_string(port), "--id",
+                    "0x1A2B3C4D", "--no-flash", "--json"},
+                   dir_, "sim");
+  ASSERT_TRUE(sim.started());
+  const fs::path first = dir_ / "first.imucap";
+  ChildProcess host(kImucap,
+                    {"record", first.string(), "--device", "0x1A2B3C4D", "--discovery-port", std::to_string(port),
+                     "--find-timeout", "30"},
+                    dir_, "first");
+  ASSERT_TRUE(host.started());
+  const auto end = std::chrono::steady_clock::now() + 60s;
+  std::error_code ec;
+  while (std::chrono::steady_clock::now() < end && !host.wait(0ms)) {
+    if (fs::exists(first, ec) && fs::file_size(first, ec) >= 200'000) break;
+    std::this_thread::sleep_for(20ms);
+  }
+  ASSERT_GE(fs::file_size(first, ec), 200'000u) << "the first host did not record: " << host.err();
+  const auto killed = host.kill();
+  ASSERT_TRUE(killed);
+  EXPECT_EQ(*killed, 128 + SIGKILL);
+
+  const fs::path second = dir_ / "second.imucap";
+  const Run again = imucap({"record", second.string(), "--device", "0x1A2B3C4D", "--discovery-port",
+                            std::to_string(port), "--find-timeout", "30", "--duration", "3", "--json"},
+                           "second");
+  ASSERT_EQ(again.code, 0) << again.err;
+  const Run report = imucap({"recover", second.string(), "--json"}, "recover-second");
+  ASSERT_EQ(report.code, 0) << report.err;
+  EXPECT_GT(report.json["frames"].get<std::uint64_t>(), 400u) << report.out;  // 3 s at 200 Hz
+  EXPECT_EQ(report.json["damaged"].get<std::string>(), "");
+  sim.terminate();
+  (void)sim.wait(10s);
+  const auto counters = nlohmann::json::parse(sim.out(), nullptr, false);
+  ASSERT_TRUE(counters.is_object()) << sim.out() << sim.err();
+  EXPECT_EQ(counters["sessions"].get<std::uint64_t>(), 2u) << "one suit, two hosts one after the other";
+}
+
 TEST_F(Recover, SaysWhatSurvivedInATruncatedAndACorruptedFileAndWritesTheIntactPart) {
   const fs::path rec = dir_ / "whole.imucap";
   recordAndKill(rec, 1'000'000);

@@ -78,6 +78,19 @@ static class ImucapTest
             Vec3 mine = Coordinates.Position(v);
             Check(p.X == mine.X && p.Y == mine.Y && p.Z == mine.Z, "Position agrees with the library");
         }
+        // The way back from Unity undoes the way there.
+        for (int k = 0; k < 20; ++k)
+        {
+            var q = new Quat((float)random.NextDouble() - 0.5f, (float)random.NextDouble() - 0.5f,
+                             (float)random.NextDouble() - 0.5f, (float)random.NextDouble() - 0.5f);
+            float n = (float)Math.Sqrt(q.W * q.W + q.X * q.X + q.Y * q.Y + q.Z * q.Z);
+            q = new Quat(q.W / n, q.X / n, q.Y / n, q.Z / n);
+            Check(Quat.AngleDeg(Coordinates.SegmentRotationFromUnity(Coordinates.SegmentRotation(q)), q) < 0.1,
+                  "SegmentRotationFromUnity undoes SegmentRotation");
+            var v = new Vec3(q.X, q.Y, q.Z);
+            Vec3 back = Coordinates.EnuPosition(Coordinates.Position(v));
+            Check(back.X == v.X && back.Y == v.Y && back.Z == v.Z, "EnuPosition undoes Position");
+        }
         // The T-pose facing north is the avatar's rest: the identity.
         float h = (float)Math.Sqrt(0.5);
         Check(Quat.AngleDeg(Coordinates.SegmentRotation(new Quat(h, 0f, 0f, h)), Quat.Identity) < 0.1,
@@ -92,6 +105,9 @@ static class ImucapTest
             Expect(Status.InvalidArgument, () => session.Calibrate((CalibrationStep)7), "unknown step");
             Expect(Status.InvalidArgument, () => session.Connect("not a device"), "bad device text");
             Expect(Status.InvalidArgument, () => session.LoadScene("{ not json"), "bad scene");
+            Expect(Status.State, () => session.SetHandPosition(Limits.LeftHand, new Vec3(0f, 0.4f, 1.1f)),
+                   "hand pose before connecting");
+            Expect(Status.InvalidArgument, () => session.ClearHandPose(2), "hand 2");
             var sim = SimulatorConfig.Default();
             sim.Motion = "builtin:moonwalk";
             Expect(Status.NotFound, () => session.ConnectSimulator(sim), "unknown motion");
@@ -205,6 +221,54 @@ static class ImucapTest
         }
     }
 
+    static float Distance(Vec3 a, Vec3 b)
+    {
+        float dx = a.X - b.X, dy = a.Y - b.Y, dz = a.Z - b.Z;
+        return (float)Math.Sqrt(dx * dx + dy * dy + dz * dz);
+    }
+
+    // Gloves only: the hands float at their place; a tracker pose moves and turns one, clearing it brings it back.
+    static void HandsOnly()
+    {
+        using (var session = new Session())
+        {
+            var sim = SimulatorConfig.Default();
+            Check(sim.Configuration == SuitConfiguration.Full, "the full suit by default");
+            sim.Configuration = SuitConfiguration.Hands;
+            session.ConnectSimulator(sim);
+            var frame = Frame.Create();
+            if (!PollUntil(session, ref frame, (ref Frame f) => f.FrameIndex > 0, 20.0))
+                throw new Exception("no frame from the hands-only simulator");
+            Check(frame.Hardware.NodesOk == 32, "32 nodes fitted: " + frame.Hardware.NodesOk);
+            const int leftHand = 15;
+            Segment hand = frame.SegmentAt(leftHand);
+            Check((hand.Flags & SegmentFlags.Placed) != 0, "the left hand is placed");
+            Check((hand.Flags & SegmentFlags.Tracked) == 0, "no tracker yet");
+            Check((frame.SegmentAt(5).Flags & SegmentFlags.Driven) == 0, "the forearm has no sensor");
+
+            var wrist = new Vec3(-0.3f, 0.5f, 1.2f);
+            var turn = new Quat(0.8660254f, 0f, 0f, 0.5f);  // 60 degrees about up
+            Expect(Status.InvalidArgument, () => session.SetHandPose(Limits.LeftHand, wrist, new Quat(0f, 0f, 0f, 0f)),
+                   "a zero quaternion");
+            session.SetHandPose(Limits.LeftHand, wrist, turn);
+            Check(PollUntil(session, ref frame,
+                            (ref Frame f) => (f.SegmentAt(leftHand).Flags & SegmentFlags.Tracked) != 0, 10.0),
+                  "the tracker pose arrives");
+            hand = frame.SegmentAt(leftHand);
+            Check(Distance(hand.JointM, wrist) < 1e-5f, "the wrist at the tracker: " + hand.JointM);
+            Check(Quat.AngleDeg(hand.QWorldSegment, turn) < 0.1, "the hand turned like the tracker");
+            var moved = new Vec3(0f, 0.7f, 1.0f);
+            session.SetHandPosition(Limits.LeftHand, moved);
+            Check(PollUntil(session, ref frame, (ref Frame f) => Distance(f.SegmentAt(leftHand).JointM, moved) < 1e-5f,
+                            10.0), "a position only");
+            session.ClearHandPose(Limits.LeftHand);
+            Check(PollUntil(session, ref frame,
+                            (ref Frame f) => (f.SegmentAt(leftHand).Flags & SegmentFlags.Tracked) == 0, 10.0),
+                  "released");
+            Check((frame.SegmentAt(leftHand).Flags & SegmentFlags.Placed) != 0, "back at its place");
+        }
+    }
+
     static int Main()
     {
         try
@@ -213,6 +277,7 @@ static class ImucapTest
             Conversions();
             Errors();
             Simulator();
+            HandsOnly();
         }
         catch (Exception e)
         {

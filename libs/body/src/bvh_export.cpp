@@ -1,5 +1,6 @@
 #include "imucap/body/bvh_export.hpp"
 
+#include <algorithm>
 #include <array>
 
 namespace imucap::body {
@@ -61,13 +62,15 @@ BvhWriter::BvhWriter(const Skeleton& skeleton, BvhExportParams params) : params_
       joint.channels.insert(joint.channels.end(), kRotationChannels.begin(), kRotationChannels.end());
     }
     if (const auto& end = skeleton.endOffset(node)) joint.end_site = kCmPerM * (b_ * *end);
-    if (kindOf(node) == SegmentKind::Hand && !params_.include_fingers) {
+    if (kindOf(node) == SegmentKind::Hand) {
+      // A hand without its fingers ends at the tip of the straight middle finger.
       const Side side = sideOf(node);
       const NodeId mp = fingerNode(side, Finger::Middle, 0);
       const Vec3 tip = skeleton.jointOffset(mp) + skeleton.jointOffset(fingerNode(side, Finger::Middle, 1)) +
                        skeleton.jointOffset(fingerNode(side, Finger::Middle, 2)) +
                        *skeleton.endOffset(fingerNode(side, Finger::Middle, 2));
-      joint.end_site = kCmPerM * (b_ * tip);
+      leaf_end_[index(node)] = kCmPerM * (b_ * tip);
+      if (!params_.include_fingers) joint.end_site = leaf_end_[index(node)];
     }
     joint_of_[index(node)] = clip_.addJoint(std::move(joint));
     node_of_joint_.push_back(node);
@@ -81,6 +84,55 @@ BvhWriter::BvhWriter(const Skeleton& skeleton, BvhExportParams params) : params_
 Vec3 BvhWriter::toBvhPosition_cm(const Vec3& world_m) const { return kCmPerM * (c_ * world_m); }
 Quat BvhWriter::toBvhRotation(const Quat& q) const { return c_ * q * b_.inverse(); }
 Quat BvhWriter::fromBvhRotation(const Quat& g) const { return c_.inverse() * g * b_; }
+
+NodeMask BvhWriter::jointsOf(const NodeMask& keep) const {
+  NodeMask out = keep;
+  out.set(index(NodeId::Pelvis));
+  // Children come after their parents in NodeId order: one pass from the leaves up marks every ancestor.
+  for (std::size_t n = kNodeCount; n-- > 1;) {
+    if (out.test(n)) out.set(index(*parentOf(nodeAt(n))));
+  }
+  for (std::size_t n = 0; n < kNodeCount; ++n) {
+    if (!joint_of_[n]) out.reset(n);  // not in this writer's hierarchy (fingers left out)
+  }
+  return out;
+}
+
+BvhClip BvhWriter::clipOf(const NodeMask& keep) const {
+  const NodeMask kept = jointsOf(keep);
+  BvhClip out;
+  out.frame_time_s = clip_.frame_time_s;
+  out.frame_count = clip_.frame_count;
+  std::vector<std::optional<std::size_t>> new_index(clip_.joints.size());
+  std::vector<std::size_t> sources;  // old joint index of each new joint
+  for (std::size_t j = 0; j < clip_.joints.size(); ++j) {
+    if (!kept.test(index(node_of_joint_[j]))) continue;
+    BvhJoint joint = clip_.joints[j];
+    if (joint.parent) joint.parent = new_index[*joint.parent];
+    if (!joint.end_site) {
+      const std::vector<std::size_t> children = clip_.children(j);
+      const bool all_left_out = std::none_of(children.begin(), children.end(), [&](std::size_t c) {
+        return kept.test(index(node_of_joint_[c]));
+      });
+      if (!children.empty() && all_left_out) {
+        const std::size_t n = index(node_of_joint_[j]);
+        joint.end_site = leaf_end_[n] ? *leaf_end_[n] : clip_.joints[children.front()].offset;
+      }
+    }
+    new_index[j] = out.addJoint(std::move(joint));
+    sources.push_back(j);
+  }
+  const std::size_t old_channels = clip_.channelCount();
+  out.values.reserve(out.frame_count * out.channelCount());
+  for (std::size_t f = 0; f < clip_.frame_count; ++f) {
+    const double* row = clip_.values.data() + f * old_channels;
+    for (const std::size_t j : sources) {
+      const BvhJoint& joint = clip_.joints[j];
+      out.values.insert(out.values.end(), row + joint.first_channel, row + joint.first_channel + joint.channels.size());
+    }
+  }
+  return out;
+}
 
 void BvhWriter::addFrame(const SegmentOrientations& q_world_segment, const Vec3& root_m) {
   std::array<Quat, kNodeCount> g{};

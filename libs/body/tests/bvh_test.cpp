@@ -179,6 +179,70 @@ TEST(BvhWriter, RoundTripKeepsRotationsAndPositions) {
   EXPECT_LT(worst_cm, 1e-4);
 }
 
+TEST(BvhWriter, APartialClipKeepsTheDrivenSubtreesAndTheirAncestors) {
+  const Skeleton skeleton(BodyProfile::fromHeight(1.7).value());
+  BvhWriter writer(skeleton);
+  constexpr int kFrames = 5;
+  std::vector<SegmentOrientations> poses;
+  for (int f = 0; f < kFrames; ++f) {
+    poses.push_back(samplePose(f));
+    writer.addFrame(poses.back(), Vec3(0.1 * f, 0.0, 0.9));
+  }
+  // The left glove only: its arm, shoulder, chest and pelvis stay as the path to it; legs, head, right arm go.
+  const NodeMask glove = gloveNodesMask(Side::Left);
+  const NodeMask joints = writer.jointsOf(glove);
+  EXPECT_EQ(joints.count(), 16u + 5u);  // the glove, forearm, upper arm, shoulder, chest, pelvis
+  const BvhClip partial = writer.clipOf(glove);
+  ASSERT_EQ(partial.joints.size(), joints.count());
+  EXPECT_EQ(partial.channelCount(), 3 + 3 * joints.count());
+  EXPECT_EQ(partial.joints[0].name, "Hips");
+  for (const char* gone : {"Head", "LeftUpLeg", "RightFoot", "RightShoulder", "RightHand"}) {
+    EXPECT_FALSE(partial.findJoint(gone)) << gone;
+  }
+  for (const char* kept : {"Spine", "LeftShoulder", "LeftForeArm", "LeftHand", "LeftHandPinky3"}) {
+    EXPECT_TRUE(partial.findJoint(kept)) << kept;
+  }
+  // Spine lost all its children but LeftShoulder: no End Site; the pelvis keeps only Spine.
+  EXPECT_FALSE(partial.joints[*partial.findJoint("Spine")].end_site);
+  // The kept joints' values are the full clip's, frame by frame; the file reads back.
+  for (std::size_t f = 0; f < static_cast<std::size_t>(kFrames); ++f) {
+    for (const BvhJoint& joint : partial.joints) {
+      const BvhJoint& full = writer.clip().joints[*writer.clip().findJoint(joint.name)];
+      for (std::size_t c = 0; c < joint.channels.size(); ++c) {
+        ASSERT_EQ(partial.frame(f)[joint.first_channel + c], writer.clip().frame(f)[full.first_channel + c]);
+      }
+    }
+  }
+  auto text = formatBvh(partial);
+  ASSERT_TRUE(text) << text.error().describe();
+  auto back = parseBvh(*text);
+  ASSERT_TRUE(back) << back.error().describe();
+  EXPECT_EQ(back->joints.size(), partial.joints.size());
+  // Positions of the kept joints agree with the full clip's.
+  std::vector<Quat> g_full, g_part;
+  std::vector<Vec3> p_full, p_part;
+  globalPose(writer.clip(), decodeFrame(writer.clip(), 3), g_full, p_full);
+  globalPose(*back, decodeFrame(*back, 3), g_part, p_part);
+  const std::size_t tip_full = *writer.clip().findJoint("LeftHandIndex3");
+  const std::size_t tip_part = *back->findJoint("LeftHandIndex3");
+  EXPECT_LT((p_full[tip_full] - p_part[tip_part]).norm(), 1e-3);
+
+  // The trunk alone: the chest's children are all gone, so it ends at the neck base like its Head joint did.
+  NodeMask trunk;
+  trunk.set(index(NodeId::Pelvis));
+  trunk.set(index(NodeId::Chest));
+  const BvhClip two = writer.clipOf(trunk);
+  ASSERT_EQ(two.joints.size(), 2u);
+  ASSERT_TRUE(two.joints[1].end_site);
+  const BvhJoint& head = writer.clip().joints[*writer.jointOf(NodeId::Head)];
+  EXPECT_EQ(*two.joints[1].end_site, head.offset);
+  EXPECT_FALSE(two.joints[0].end_site);
+  // Nothing kept: the root alone, still a valid file.
+  const BvhClip root = writer.clipOf(NodeMask{});
+  ASSERT_EQ(root.joints.size(), 1u);
+  EXPECT_TRUE(formatBvh(root));
+}
+
 TEST(BvhWriter, RestPoseFacesPlusZWithYUp) {
   const Skeleton skeleton(BodyProfile::fromHeight(1.8).value());
   BvhWriter writer(skeleton);  // forward = north

@@ -93,6 +93,77 @@ TEST(ForwardKinematics, HandAnchorsPlaceFloatingGloves) {
               s.profile().right_hand.length_m, 1e-12);
 }
 
+TEST(HandPlacement, GlovesWithoutArmsGoToTheirPlaceOrTheTrackersPose) {
+  const Skeleton s(profile175());
+  // Gloves only: the body stands neutral facing north, the gloves are turned by their sensors.
+  PartialOrientations driven{};
+  const Quat left_hand = Quat::fromAxisAngle(Vec3(1, 2, 3), 0.7);
+  driven[index(NodeId::LeftHand)] = left_hand;
+  driven[index(NodeId::LeftIndexMiddle)] = left_hand * Quat::fromAxisAngle(Vec3::UnitX(), -0.6);
+  driven[index(NodeId::RightHand)] = Quat::fromAxisAngle(Vec3(0, 1, 0), -0.4);
+  SegmentOrientations q = completeOrientations(driven);
+  const Vec3 root(0.5, -1.0, 0.93);
+  HandPlacementParams params;
+  params.wrist_m[1] = Vec3(0.2, 0.4, 1.2);  // the right wrist at a fixed place, the left at the default one
+  HandPlacementInput input;
+  input.glove_worn = {true, true};
+  HandAnchors anchors;
+  const SegmentOrientations before = q;
+  const auto placed = placeHands(params, input, root, q, anchors);
+  EXPECT_EQ(placed[0], HandPlacement::Place);
+  EXPECT_EQ(placed[1], HandPlacement::Place);
+  // Facing north, the left side is west (-x): 0.35 m north, 0.18 m west, 0.20 m up from the pelvis joint.
+  ASSERT_TRUE(anchors.left_wrist_m);
+  expectNear(*anchors.left_wrist_m, root + Vec3(-0.18, 0.35, 0.20), 1e-12);
+  ASSERT_TRUE(anchors.right_wrist_m);
+  expectNear(*anchors.right_wrist_m, Vec3(0.2, 0.4, 1.2));
+  for (std::size_t n = 0; n < kNodeCount; ++n) EXPECT_TRUE(q[n].isApprox(before[n], 0.0)) << n;  // orientations kept
+
+  // A tracker pose with an orientation: the wrist at its position, the hand turned to it, the fingers along.
+  HandPose tracker;
+  tracker.wrist_m = Vec3(-0.1, 0.6, 1.4);
+  tracker.q_world_hand = Quat::fromAxisAngle(Vec3(0, 0, 1), 1.2) * Quat::fromAxisAngle(Vec3(1, 0, 0), 0.3);
+  input.trackers[0] = tracker;
+  HandAnchors tracked_anchors;
+  q = before;
+  const auto tracked = placeHands(params, input, root, q, tracked_anchors);
+  EXPECT_EQ(tracked[0], HandPlacement::Tracker);
+  EXPECT_EQ(tracked[1], HandPlacement::Place);
+  expectNear(*tracked_anchors.left_wrist_m, tracker.wrist_m);
+  const std::size_t lh = index(NodeId::LeftHand);
+  EXPECT_TRUE(q[lh].isApprox(*tracker.q_world_hand, 1e-12));
+  for (std::size_t f = 0; f < kFingerCount; ++f) {
+    for (std::size_t p = 0; p < kPhalanxCount; ++p) {
+      const std::size_t n = index(fingerNode(Side::Left, static_cast<Finger>(f), p));
+      const std::size_t parent = index(*parentOf(nodeAt(n)));
+      EXPECT_TRUE((q[parent].inverse() * q[n]).isApprox(before[parent].inverse() * before[n], 1e-12)) << n;
+    }
+  }
+  const std::size_t rh = index(NodeId::RightHand);
+  EXPECT_TRUE(q[rh].isApprox(before[rh], 0.0)) << "the other hand is not touched";
+  const auto joints = forwardKinematics(s, q, root, tracked_anchors);
+  expectNear(joints.joint_m[lh], tracker.wrist_m);
+  EXPECT_NEAR((joints.fingertip(Side::Left, Finger::Middle) - tracker.wrist_m).norm(),
+              (forwardKinematics(s, before, root, anchors).fingertip(Side::Left, Finger::Middle) -
+               *anchors.left_wrist_m).norm(),
+              1e-12)
+      << "the hand keeps its shape";
+
+  // A tracked arm keeps its hand at the end of the forearm, tracker or not; no glove and no tracker: the arm.
+  input.arm_tracked = {true, false};
+  input.glove_worn = {true, false};
+  input.trackers = {};
+  input.trackers[0] = tracker;
+  HandAnchors none;
+  q = before;
+  const auto arm = placeHands(params, input, root, q, none);
+  EXPECT_EQ(arm[0], HandPlacement::Arm);
+  EXPECT_EQ(arm[1], HandPlacement::Arm);
+  EXPECT_FALSE(none.left_wrist_m);
+  EXPECT_FALSE(none.right_wrist_m);
+  EXPECT_TRUE(q[lh].isApprox(before[lh], 0.0));
+}
+
 TEST(Undriven, SegmentsWithoutSensorFollowTheirParentNeutrally) {
   PartialOrientations driven{};
   const Quat chest = bodyToWorld(0.3) * Quat::fromAxisAngle(Vec3::UnitY(), 0.2);  // bent forward, heading 0.3
@@ -114,6 +185,39 @@ TEST(Undriven, SegmentsWithoutSensorFollowTheirParentNeutrally) {
   tpose.pelvis_heading_rad = -1.0;
   const auto none = completeOrientations(PartialOrientations{}, tpose);
   for (const Quat& qi : none) EXPECT_TRUE(qi.isApprox(bodyToWorld(-1.0), 1e-12));
+}
+
+TEST(Undriven, AHeldSegmentFollowsItsParentAtItsLastRotationAndReturnsSmoothly) {
+  PartialOrientations driven{};
+  for (std::size_t i = 0; i < kNodeCount; ++i) driven[i] = Quat::fromAxisAngle(Vec3(1.0, 0.5, 0.2), 0.1 * double(i));
+  const std::size_t upper = index(NodeId::LeftUpperArm);
+  const std::size_t forearm = index(NodeId::LeftForearm);
+  const std::size_t hand = index(NodeId::LeftHand);
+  const Quat bent = Quat::fromAxisAngle(Vec3::UnitY(), 1.2);  // the forearm's last rotation on the upper arm
+  HeldSegments held;
+  held.local[forearm] = bent;
+  driven[forearm].reset();
+  driven[hand].reset();
+  auto q = completeOrientations(driven, held);
+  EXPECT_TRUE(q[forearm].isApprox(q[upper] * bent, 1e-12)) << "held on its parent, not dropped to neutral";
+  EXPECT_TRUE(q[hand].isApprox(q[forearm] * Skeleton::restRelative(RestPose::NPose, NodeId::LeftHand), 1e-12))
+      << "an undriven child hangs from the held segment";
+  EXPECT_TRUE(q[upper].isApprox(*driven[upper], 1e-12));
+
+  // The sensor is back: a quarter of the way from the held pose to the driven one, then the driven one alone.
+  const Quat back = Quat::fromAxisAngle(Vec3::UnitZ(), 0.8);
+  driven[forearm] = back;
+  held.return_weight[forearm] = 0.25;
+  q = completeOrientations(driven, held);
+  EXPECT_TRUE(q[forearm].isApprox(Quat::slerp(q[upper] * bent, back, 0.25), 1e-12));
+  EXPECT_NEAR(q[forearm].angleTo(q[upper] * bent), 0.25 * (q[upper] * bent).angleTo(back), 1e-9);
+  held.return_weight[forearm] = 1.0;
+  q = completeOrientations(driven, held);
+  EXPECT_TRUE(q[forearm].isApprox(back, 1e-12));
+  // The pelvis is held in the world.
+  HeldSegments root;
+  root.local[index(NodeId::Pelvis)] = bent;
+  EXPECT_TRUE(completeOrientations(PartialOrientations{}, root)[index(NodeId::Pelvis)].isApprox(bent, 1e-12));
 }
 
 namespace {

@@ -129,6 +129,29 @@ Pose blend(const Pose& a, const Pose& b, double t_s) {
 
 std::string csvNumber(double v) { return fmt::format("{:.9g}", v); }
 
+/// Counts, per segment, the frames it was driven by its sensor and the frames it followed a tracker.
+void countDriven(const Snapshot& s, ExportSummary& summary) {
+  for (std::size_t n = 0; n < kNodeCount; ++n) {
+    if (s.segments[n].flags & kSegmentDriven) ++summary.driven_frames[n];
+    if (s.segments[n].flags & kSegmentTracked) ++summary.tracked_frames[n];
+  }
+}
+
+/// The segments driven by a sensor or a tracker in at least one frame.
+body::NodeMask drivenNodes(const ExportSummary& summary) {
+  body::NodeMask out;
+  for (std::size_t n = 0; n < kNodeCount; ++n) {
+    if (summary.driven_frames[n] > 0 || summary.tracked_frames[n] > 0) out.set(n);
+  }
+  return out;
+}
+
+const char* placementOf(const SegmentSnapshot& hand) {
+  if (hand.flags & kSegmentTracked) return "tracker";
+  if (hand.flags & kSegmentPlaced) return "place";
+  return "arm";
+}
+
 }  // namespace
 
 std::string csvHeader() {
@@ -136,9 +159,9 @@ std::string csvHeader() {
   for (std::size_t n = 0; n < kNodeCount; ++n) {
     const std::string_view name = body::nodeName(body::nodeAt(n));
     for (const char* c : {"qw", "qx", "qy", "qz"}) h += fmt::format(",{}_{}", name, c);
-    for (const char* c : {"x_m", "y_m", "z_m"}) h += fmt::format(",{}_{}", name, c);
+    for (const char* c : {"x_m", "y_m", "z_m", "driven"}) h += fmt::format(",{}_{}", name, c);
   }
-  h += ",left_gesture,left_confidence,right_gesture,right_confidence";
+  h += ",left_gesture,left_confidence,right_gesture,right_confidence,left_hand_placement,right_hand_placement";
   return h;
 }
 
@@ -159,11 +182,13 @@ Result<ExportSummary> exportBvh(const fs::path& recording, const fs::path& out, 
   body::BvhWriter writer(skeleton, bvh_params);
 
   Progress progress(params, **replay);
+  ExportSummary result;
   Pose previous;
   Pose current;
   bool have = false;
   std::uint64_t next_frame = 0;  // output frame k is at k / fps
   const auto callback = [&](const Snapshot& s) {
+    countDriven(s, result);
     take(s, current);
     if (!have) {
       have = true;
@@ -186,12 +211,13 @@ Result<ExportSummary> exportBvh(const fs::path& recording, const fs::path& out, 
   if (next_frame == 0) {
     return makeError(ErrorCode::InvalidArgument, recording.string() + ": no frame to export");
   }
-  auto text = body::formatBvh(writer.clip());
+  const body::NodeMask keep = params.driven_only ? drivenNodes(result) : body::allNodesMask();
+  result.exported = writer.jointsOf(keep);
+  auto text = params.driven_only ? body::formatBvh(writer.clipOf(keep)) : body::formatBvh(writer.clip());
   if (!text) return std::move(text).error();
   file.write(*text);
   if (Status s = file.close(); !s) return std::move(s).error();
   progress.done();
-  ExportSummary result;
   result.replay = std::move(*summary);
   result.rows = next_frame;
   result.bytes = file.bytes();
@@ -207,17 +233,19 @@ Result<ExportSummary> exportCsv(const fs::path& recording, const fs::path& out, 
   file.write(csvHeader() + "\n");
 
   Progress progress(params, **replay);
+  ExportSummary result;
   std::uint64_t rows = 0;
   std::string line;
   const auto callback = [&](const Snapshot& s) {
+    countDriven(s, result);
     line.clear();
     line += fmt::format("{},{},{},{},{},{}", s.frame_index, s.sequence, csvNumber(s.t_s), csvNumber(s.root_m.x()),
                         csvNumber(s.root_m.y()), csvNumber(s.root_m.z()));
     for (const SegmentSnapshot& seg : s.segments) {
       const Quat& q = seg.q_world_segment;
-      line += fmt::format(",{},{},{},{},{},{},{}", csvNumber(q.w()), csvNumber(q.x()), csvNumber(q.y()),
+      line += fmt::format(",{},{},{},{},{},{},{},{}", csvNumber(q.w()), csvNumber(q.x()), csvNumber(q.y()),
                           csvNumber(q.z()), csvNumber(seg.joint_m.x()), csvNumber(seg.joint_m.y()),
-                          csvNumber(seg.joint_m.z()));
+                          csvNumber(seg.joint_m.z()), (seg.flags & kSegmentDriven) != 0 ? 1 : 0);
     }
     for (const HandSnapshot& hand : s.hands) {
       // Labels are identifiers (letters, digits, '_', '-'); anything else is replaced so the CSV stays simple.
@@ -227,6 +255,8 @@ Result<ExportSummary> exportCsv(const fs::path& recording, const fs::path& out, 
       }
       line += fmt::format(",{},{}", label, csvNumber(static_cast<double>(hand.confidence)));
     }
+    line += fmt::format(",{},{}", placementOf(s.segments[body::index(body::NodeId::LeftHand)]),
+                        placementOf(s.segments[body::index(body::NodeId::RightHand)]));
     line += '\n';
     file.write(line);
     ++rows;
@@ -238,10 +268,10 @@ Result<ExportSummary> exportCsv(const fs::path& recording, const fs::path& out, 
   if (summary->cancelled) return makeError(ErrorCode::Cancelled, "export cancelled");
   if (Status s = file.close(); !s) return std::move(s).error();
   progress.done();
-  ExportSummary result;
   result.replay = std::move(*summary);
   result.rows = rows;
   result.bytes = file.bytes();
+  result.exported = body::allNodesMask();
   return result;
 }
 

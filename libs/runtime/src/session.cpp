@@ -38,11 +38,22 @@ SessionImpl::~SessionImpl() { stop(); }
 
 void SessionImpl::onFrame(const protocol::DataFrame& frame) {
   frames_received_.fetch_add(1, std::memory_order_relaxed);
-  if (!queue_.push(QueuedFrame{frame, clock_.now()})) {
+  const SteadyTime now = clock_.now();
+  last_arrival_ns_.store(now.time_since_epoch().count(), std::memory_order_relaxed);
+  if (!queue_.push(QueuedFrame{frame, now})) {
     frames_dropped_.fetch_add(1, std::memory_order_relaxed);
     return;
   }
   wake();
+}
+
+void SessionImpl::tickLoop() {
+  const auto interval = std::chrono::duration<double>(params_.quiet_publish_s);
+  std::unique_lock lock(tick_mutex_);
+  while (!tick_cv_.wait_for(lock, interval, [this] { return tick_stop_; })) {
+    tick_due_.store(true, std::memory_order_release);
+    wake();
+  }
 }
 
 void SessionImpl::wake() {
@@ -116,6 +127,7 @@ Status SessionImpl::start() {
   refreshHardware();
   writer_ = std::make_unique<CalibrationWriter>(link_, logger_.child("calibration"), kCalibrationIoTimeout);
   thread_ = std::thread([this] { processLoop(); });
+  if (params_.quiet_publish_s > 0.0) ticker_ = std::thread([this] { tickLoop(); });
   running_.store(true, std::memory_order_release);
   logger_.info("session up: {} at {} Hz, {} channel(s) fitted", hello.name, hello.sample_rate_hz,
                std::popcount(hello.fitted_mask));
@@ -128,6 +140,14 @@ void SessionImpl::stop() {
   // The processing thread solves what is queued, then ends; the last finished calibration is written while the
   // link is still up; then the link stops and the recording is closed.
   running_.store(false, std::memory_order_release);
+  if (ticker_.joinable()) {
+    {
+      const std::lock_guard lock(tick_mutex_);
+      tick_stop_ = true;
+    }
+    tick_cv_.notify_all();
+    ticker_.join();
+  }
   if (thread_.joinable()) {
     stopping_.store(true, std::memory_order_release);
     wake();
@@ -207,6 +227,22 @@ Status SessionImpl::loadScene(std::string scene_json) {
   c.kind = SolverCommand::Kind::LoadScene;
   c.scene_json = std::move(scene_json);
   return runCommand(std::move(c));
+}
+
+Status SessionImpl::setHandPose(body::Side side, std::optional<body::HandPose> pose) {
+  if (side != body::Side::Left && side != body::Side::Right) {
+    return makeError(ErrorCode::InvalidArgument, "a hand pose is for the left or the right hand");
+  }
+  if (pose) {
+    if (Status s = validateHandPose(*pose); !s) return s;
+  }
+  if (!running_.load(std::memory_order_acquire)) {
+    return makeError(ErrorCode::InvalidArgument, "the session is not running (start it first)");
+  }
+  const std::lock_guard lock(hand_mutex_);
+  pending_hands_[side == body::Side::Left ? 0 : 1] = std::move(pose);
+  hands_pending_.store(true, std::memory_order_release);
+  return ok();
 }
 
 Status SessionImpl::startRecording(const std::filesystem::path& path) {

@@ -10,6 +10,7 @@
 #include <boost/lockfree/spsc_queue.hpp>
 
 #include <atomic>
+#include <condition_variable>
 #include <deque>
 #include <functional>
 #include <future>
@@ -49,6 +50,7 @@ class SessionImpl final : public Session {
   Status calibrate(CalibrationStep step) override;
   Status cancelCalibration() override;
   Status loadScene(std::string scene_json) override;
+  Status setHandPose(body::Side side, std::optional<body::HandPose> pose) override;
   Status startRecording(const std::filesystem::path& path) override;
   Status stopRecording() override;
   SessionStats stats() const override;
@@ -64,8 +66,12 @@ class SessionImpl final : public Session {
   void processLoop();
   void handleControls();
   Status applyCommand(const SolverCommand& command);
+  void applyHandPoses();
   Status beginRecording(const std::filesystem::path& path);
   void processFrame(const QueuedFrame& queued);
+  /// No frame for quiet_publish_s: the newest snapshot again, with the link's state and the nodes' staleness.
+  void publishQuiet();
+  void tickLoop();
   void refreshHardware();
   void refreshRecording();
   void storeCalibration(const CalibrationUpdate& update);
@@ -89,6 +95,12 @@ class SessionImpl final : public Session {
   std::atomic<bool> running_{false};
   std::atomic<bool> controls_pending_{false};
 
+  // Tracker hand poses waiting for the next frame, the newest per hand ([0] left, [1] right; the outer optional:
+  // one is waiting, the inner: the pose or a release). The processing thread takes them between frames.
+  std::mutex hand_mutex_;
+  std::array<std::optional<std::optional<body::HandPose>>, 2> pending_hands_{};
+  std::atomic<bool> hands_pending_{false};
+
   // Owned by the processing thread once it runs (by start() before).
   std::unique_ptr<Solver> solver_;
   std::unique_ptr<Recorder> recorder_;
@@ -103,6 +115,13 @@ class SessionImpl final : public Session {
   Subscribers subscribers_;
   std::unique_ptr<CalibrationWriter> writer_;
   std::thread thread_;
+  // A tick every quiet_publish_s wakes the processing thread, which then publishes if no frame came meanwhile.
+  std::thread ticker_;
+  std::mutex tick_mutex_;
+  std::condition_variable tick_cv_;
+  bool tick_stop_ = false;  ///< under tick_mutex_
+  std::atomic<bool> tick_due_{false};
+  std::atomic<SteadyTime::rep> last_arrival_ns_{0};  ///< the newest frame's arrival (I/O thread), steady clock
 
   std::atomic<std::uint64_t> frames_solved_{0};
   std::atomic<std::uint64_t> frames_dropped_{0};

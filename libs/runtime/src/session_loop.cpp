@@ -36,6 +36,7 @@ void SessionImpl::processLoop() {
   for (;;) {
     const std::uint32_t seen = wake_.load(std::memory_order_acquire);
     if (controls_pending_.load(std::memory_order_acquire)) handleControls();
+    if (tick_due_.exchange(false, std::memory_order_acq_rel)) publishQuiet();
     bool any = false;
     while (queue_.consume_one(process)) {
       any = true;
@@ -138,6 +139,15 @@ Status SessionImpl::beginRecording(const std::filesystem::path& path) {
     set.alignment = *alignment;
     restore.push_back(std::move(set));
   }
+  for (std::size_t h = 0; h < 2; ++h) {
+    if (const auto& pose = solver_->handPose(h)) {
+      SolverCommand set;
+      set.kind = SolverCommand::Kind::SetHandPose;
+      set.side = h == 0 ? body::Side::Left : body::Side::Right;
+      set.hand_pose = *pose;
+      restore.push_back(std::move(set));
+    }
+  }
   if (snapshot_.calibration.phase == CalibrationPhase::Running) {
     SolverCommand again;
     again.kind = SolverCommand::Kind::Calibrate;
@@ -161,7 +171,26 @@ Status SessionImpl::beginRecording(const std::filesystem::path& path) {
   return ok();
 }
 
+void SessionImpl::applyHandPoses() {
+  std::array<std::optional<std::optional<body::HandPose>>, 2> poses{};
+  {
+    const std::lock_guard lock(hand_mutex_);
+    poses.swap(pending_hands_);
+    hands_pending_.store(false, std::memory_order_relaxed);
+  }
+  for (std::size_t h = 0; h < 2; ++h) {
+    if (!poses[h]) continue;
+    SolverCommand command;
+    command.kind = SolverCommand::Kind::SetHandPose;
+    command.side = h == 0 ? body::Side::Left : body::Side::Right;
+    command.hand_pose = *poses[h];
+    if (Status s = applyCommand(command); !s) logger_.warn("hand pose: {}", s.error().describe());
+  }
+}
+
 void SessionImpl::processFrame(const QueuedFrame& queued) {
+  // Tracker poses are applied (and recorded) right before the frame, like every other command.
+  if (hands_pending_.load(std::memory_order_acquire)) applyHandPoses();
   if (recorder_) recorder_->frame(queued.frame);
   solver_->solve(queued.frame, snapshot_);
   snapshot_.frame_index = frames_solved_.fetch_add(1, std::memory_order_relaxed) + 1;
@@ -178,6 +207,29 @@ void SessionImpl::processFrame(const QueuedFrame& queued) {
   if (auto update = solver_->takeCalibrationUpdate()) storeCalibration(*update);
   snapshot_.published = clock_.now();
   subscribers_.publish(snapshot_);
+}
+
+void SessionImpl::publishQuiet() {
+  // Quiet: nothing arrived for a while (not merely a backlog being solved), and something was solved before.
+  if (frames_solved_.load(std::memory_order_relaxed) == 0 || queue_.read_available() != 0) return;
+  const SteadyTime now = clock_.now();
+  const SteadyTime last_arrival{SteadyTime::duration(last_arrival_ns_.load(std::memory_order_relaxed))};
+  const double quiet_s = std::chrono::duration<double>(now - last_arrival).count();
+  if (quiet_s < params_.quiet_publish_s) return;
+  refreshHardware();
+  refreshRecording();
+  Snapshot quiet = snapshot_;
+  quiet.hardware = hardware_;
+  const bool lost = quiet_s > solver_->params().gaps.lost_after_s;
+  for (SegmentSnapshot& segment : quiet.segments) {
+    constexpr std::uint16_t kHad = kSegmentPresent | kSegmentDriven | kSegmentStale | kSegmentLost;
+    if ((segment.flags & kHad) == 0) continue;
+    segment.flags = static_cast<std::uint16_t>(segment.flags & ~(kSegmentPresent | kSegmentDriven | kSegmentStale |
+                                                                 kSegmentLost));
+    segment.flags = static_cast<std::uint16_t>(segment.flags | (lost ? kSegmentLost : kSegmentStale));
+  }
+  quiet.published = now;
+  subscribers_.publish(quiet);
 }
 
 void SessionImpl::refreshHardware() {

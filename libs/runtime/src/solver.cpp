@@ -67,6 +67,7 @@ SolverImpl::SolverImpl(const SolverParams& params, interact::GestureModel model,
   for (auto& f : filters_) f = fusion::OrientationFilter(fp);
   node_of_channel_.fill(-1);
   channel_of_node_.fill(-1);
+  return_t_.fill(-1.0);
   for (std::size_t c = 0; c < kNodeCount; ++c) {
     if (const auto node = params_.sensor_map.nodeOfChannel(c)) {
       node_of_channel_[c] = static_cast<std::int8_t>(body::index(*node));
@@ -94,11 +95,18 @@ Quat SolverImpl::mountingOf(std::size_t node) const {
 }
 
 void SolverImpl::solve(const protocol::DataFrame& frame, Snapshot& out) {
-  if (frames_ == 0) first_device_time_us_ = frame.device_time_us;
+  // Session time: the device clock since the first frame. A clock that goes back (the suit was power cycled and
+  // counts from its boot again) starts a new stretch one sample period after the last frame's time.
+  if (frames_ == 0) {
+    first_device_time_us_ = frame.device_time_us;
+  } else if (frame.device_time_us <= last_device_time_us_) {
+    time_base_s_ = t_s_ + 1.0 / params_.sample_rate_hz;
+    first_device_time_us_ = frame.device_time_us;
+  }
+  last_device_time_us_ = frame.device_time_us;
   ++frames_;
-  const double t_s = frame.device_time_us >= first_device_time_us_
-                         ? static_cast<double>(frame.device_time_us - first_device_time_us_) * 1e-6
-                         : 0.0;
+  const double t_s = time_base_s_ + static_cast<double>(frame.device_time_us - first_device_time_us_) * 1e-6;
+  t_s_ = t_s;
   out.frame_index = frames_;
   out.sequence = frame.sequence;
   out.device_time_us = frame.device_time_us;
@@ -110,15 +118,67 @@ void SolverImpl::solve(const protocol::DataFrame& frame, Snapshot& out) {
   solveSensors(frame, out);
   if (auto outcome = run_.endFrame(t_s, params_, calibration_)) applyOutcome(*outcome);
 
-  q_world_segment_ = body::completeOrientations(driven_, params_.undriven);
+  holdAndReturn(t_s);
+  q_world_segment_ = body::completeOrientations(driven_, held_, params_.undriven);
+  for (const body::NodeId node : body::nodesInTreeOrder()) {
+    // Where each live segment is on its parent, to hold it there should its data stop.
+    const std::size_t n = body::index(node);
+    if (!present_.test(n)) continue;
+    const auto parent = body::parentOf(node);
+    last_local_[n] = parent ? q_world_segment_[body::index(*parent)].inverse() * q_world_segment_[n]
+                            : q_world_segment_[n];
+  }
   const body::FloorContactResult floor = floor_.update(skeleton_, q_world_segment_);
-  joints_ = body::forwardKinematics(skeleton_, q_world_segment_, floor.root_m);
+  const body::HandAnchors anchors = placeHands(floor.root_m);
+  joints_ = body::forwardKinematics(skeleton_, q_world_segment_, floor.root_m, anchors);
   out.root_m = joints_.joint_m[body::index(body::NodeId::Pelvis)];
   fillSegments(out);
   solveHands(t_s, out);
   fillObjects(out);
   run_.fill(out.calibration);
   out.calibration.aligned = alignment_ ? 1 : 0;
+}
+
+void SolverImpl::holdAndReturn(double t_s) {
+  for (std::size_t n = 0; n < kNodeCount; ++n) {
+    if (!filter_started_[n]) {
+      held_.local[n].reset();
+      continue;
+    }
+    if (!present_.test(n)) {
+      held_.local[n] = last_local_[n];  // held where it was last seen
+      return_t_[n] = -1.0;
+      continue;
+    }
+    const double since = return_t_[n] >= 0.0 ? t_s - return_t_[n] : -1.0;
+    if (held_.local[n] && since >= 0.0 && since < params_.gaps.return_blend_s) {
+      held_.return_weight[n] = since / params_.gaps.return_blend_s;
+    } else {
+      held_.local[n].reset();
+      held_.return_weight[n] = 1.0;
+      return_t_[n] = -1.0;
+    }
+  }
+}
+
+body::HandAnchors SolverImpl::placeHands(const Vec3& root_m) {
+  body::HandPlacementInput input;
+  const std::array<body::Side, 2> sides{body::Side::Left, body::Side::Right};
+  for (std::size_t h = 0; h < 2; ++h) {
+    // Tracked means "has delivered since the start", not "in this frame": a sample lost on the way must not make
+    // the hand jump between its forearm and its place.
+    const body::Side side = sides[h];
+    const auto started = [&](body::NodeId n) { return filter_started_[body::index(n)]; };
+    const bool left = side == body::Side::Left;
+    input.arm_tracked[h] = started(left ? body::NodeId::LeftShoulder : body::NodeId::RightShoulder) ||
+                           started(left ? body::NodeId::LeftUpperArm : body::NodeId::RightUpperArm) ||
+                           started(left ? body::NodeId::LeftForearm : body::NodeId::RightForearm);
+    input.glove_worn[h] = started(body::handOf(side));
+    input.trackers[h] = hand_poses_[h];
+  }
+  body::HandAnchors anchors;
+  placement_ = body::placeHands(params_.hand_placement, input, root_m, q_world_segment_, anchors);
+  return anchors;
 }
 
 void SolverImpl::solveSensors(const protocol::DataFrame& frame, Snapshot& out) {
@@ -135,6 +195,12 @@ void SolverImpl::solveSensors(const protocol::DataFrame& frame, Snapshot& out) {
     const bool mag_usable = params_.use_uncalibrated_mag ||
                             (calibration_[c].flags & fusion::SensorCalibration::kMagSoftHardIron) != 0;
     fusion::OrientationFilter& filter = filters_[node];
+    if (filter_started_[node] && t_s_ - last_sample_t_[node] > params_.gaps.reacquire_after_s) {
+      // Back after a gap: the sensor may have turned any amount meanwhile.
+      filter.reacquire(cal.acc_m_s2);
+      return_t_[node] = t_s_;
+    }
+    last_sample_t_[node] = t_s_;
     filter.update(cal);
     filter_started_[node] = true;
     const Quat q_world_sensor = filter.orientation();
@@ -175,6 +241,14 @@ void SolverImpl::fillSegments(Snapshot& out) const {
     if (filter_started_[n] && filter.magDisturbed()) flags |= kSegmentMagDisturbed;
     if (filter_started_[n] && filter.atRest()) flags |= kSegmentAtRest;
     if (joints_.end_m[n]) flags |= kSegmentHasEnd;
+    if (filter_started_[n] && !present_.test(n)) {
+      flags |= t_s_ - last_sample_t_[n] > params_.gaps.lost_after_s ? kSegmentLost : kSegmentStale;
+    }
+    for (std::size_t h = 0; h < 2; ++h) {
+      if (n != body::index(body::handOf(h == 0 ? body::Side::Left : body::Side::Right))) continue;
+      if (placement_[h] != body::HandPlacement::Arm) flags |= kSegmentPlaced;
+      if (placement_[h] == body::HandPlacement::Tracker) flags |= kSegmentTracked;
+    }
     s.flags = flags;
     s.health = 0;  // the session fills it from the suit's status
     s.channel = c;
@@ -365,11 +439,37 @@ Status SolverImpl::apply(const SolverCommand& command) {
       }
       if (command.floor_state) floor_.restore(*command.floor_state);
       return ok();
+    case SolverCommand::Kind::SetHandPose: {
+      if (command.side != body::Side::Left && command.side != body::Side::Right) {
+        return makeError(ErrorCode::InvalidArgument, "a hand pose is for the left or the right hand");
+      }
+      if (command.hand_pose) {
+        if (Status s = validateHandPose(*command.hand_pose); !s) return s;
+      }
+      hand_poses_[command.side == body::Side::Left ? 0 : 1] = command.hand_pose;
+      return ok();
+    }
   }
   return makeError(ErrorCode::InvalidArgument, "unknown solver command");
 }
 
 }  // namespace detail
+
+Status validateHandPose(const body::HandPose& pose) {
+  constexpr double kMaxDistance_m = 1000.0;
+  if (!pose.wrist_m.allFinite() || pose.wrist_m.norm() > kMaxDistance_m) {
+    return makeError(ErrorCode::InvalidArgument,
+                     fmt::format("the wrist position ({}, {}, {}) m must be finite and within {} m of the origin",
+                                 pose.wrist_m.x(), pose.wrist_m.y(), pose.wrist_m.z(), kMaxDistance_m));
+  }
+  if (pose.q_world_hand) {
+    const Quat& q = *pose.q_world_hand;
+    if (!std::isfinite(q.w()) || !std::isfinite(q.x()) || !std::isfinite(q.y()) || !std::isfinite(q.z())) {
+      return makeError(ErrorCode::InvalidArgument, "the hand orientation must be finite");
+    }
+  }
+  return ok();
+}
 
 namespace {
 
@@ -381,8 +481,25 @@ Status validate(const SolverParams& p) {
   if (p.mag_rate_hz == 0) return makeError(ErrorCode::InvalidArgument, "the magnetometer rate must be above 0 Hz");
   if (Status s = p.profile.validate(); !s) return makeError(ErrorCode::InvalidArgument, s.error().message);
   const auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
+  const auto nonNegative = [](double v) { return std::isfinite(v) && v >= 0.0; };
+  if (!nonNegative(p.gaps.reacquire_after_s) || !nonNegative(p.gaps.return_blend_s) ||
+      !positive(p.gaps.lost_after_s)) {
+    return makeError(ErrorCode::InvalidArgument,
+                     "gaps: reacquire_after_s and return_blend_s must be >= 0 s, lost_after_s > 0 s");
+  }
   if (!positive(p.gyro_calibration_s) || !positive(p.mag_calibration_s) || !positive(p.pose_calibration_s)) {
     return makeError(ErrorCode::InvalidArgument, "calibration step durations must be positive seconds");
+  }
+  for (std::size_t h = 0; h < 2; ++h) {
+    const auto& wrist = p.hand_placement.wrist_m[h];
+    if (wrist && !(wrist->allFinite() && wrist->norm() <= 1000.0)) {
+      return makeError(ErrorCode::InvalidArgument,
+                       fmt::format("the {} hand's place must be finite and within 1000 m of the origin",
+                                   h == 0 ? "left" : "right"));
+    }
+  }
+  if (!(p.hand_placement.default_offset_m.allFinite() && p.hand_placement.default_offset_m.norm() <= 3.0)) {
+    return makeError(ErrorCode::InvalidArgument, "the hands' default offset must be finite and at most 3 m long");
   }
   if (p.gyro_calibration_s < p.gyro_bias.min_rest_s) {
     return makeError(ErrorCode::InvalidArgument,

@@ -139,6 +139,7 @@ class SolverImpl final : public Solver {
     return node < kNodeCount && filter_started_[node] ? &filters_[node].state() : nullptr;
   }
   const body::FloorContactState& floorState() const override { return floor_.state(); }
+  const std::optional<body::HandPose>& handPose(std::size_t hand) const override { return hand_poses_[hand & 1u]; }
 
  private:
   void solveSensors(const protocol::DataFrame& frame, Snapshot& out);
@@ -154,6 +155,10 @@ class SolverImpl final : public Solver {
   fusion::ImuSample filterInput(std::size_t channel, const fusion::ImuSample& raw) const;
   Status loadScene(const std::string& scene_json);
   Quat mountingOf(std::size_t node) const;
+  /// The hands whose arm is not tracked: at their place or their tracker's pose (changes q_world_segment_).
+  body::HandAnchors placeHands(const Vec3& root_m);
+  /// Segments whose data stopped are held; ones whose data came back after a gap turn back (held_).
+  void holdAndReturn(double t_s);
 
   SolverParams params_;
   RawScale scale_;
@@ -175,12 +180,22 @@ class SolverImpl final : public Solver {
   CalibrationRun run_;
   std::array<fusion::OrientationFilterState, kNodeCount> step_start_filters_{};  ///< by node, as a step began
   std::optional<CalibrationUpdate> pending_update_;
+  std::array<std::optional<body::HandPose>, 2> hand_poses_{};  ///< tracker poses, [0] left, [1] right
+  // Data gaps (SolverParams::gaps), by node.
+  std::array<double, kNodeCount> last_sample_t_{};  ///< session time of the last sample (once filter_started_)
+  std::array<double, kNodeCount> return_t_{};       ///< when samples came back after a gap, -1 none
+  std::array<Quat, kNodeCount> last_local_{};       ///< the segment on its parent in its last live frame
+  body::HeldSegments held_{};
+  double t_s_ = 0.0;                     ///< this frame's session time
+  double time_base_s_ = 0.0;             ///< session time at first_device_time_us_
+  std::uint64_t last_device_time_us_ = 0;
 
   // Per-frame working state (kept to avoid allocating).
   body::PartialOrientations driven_{};
   body::SegmentOrientations q_world_segment_{};
   body::JointPositions joints_;
   body::NodeMask present_;
+  std::array<body::HandPlacement, 2> placement_{body::HandPlacement::Arm, body::HandPlacement::Arm};
   std::array<fusion::ImuSample, kNodeCount> raw_{};  ///< by channel, this frame
   std::array<Vec3, kNodeCount> positions_before_{};  ///< objects, the previous frame
   std::uint64_t frames_ = 0;

@@ -40,7 +40,10 @@ constexpr EnumName kKinds[] = {{static_cast<int>(SolverCommand::Kind::Calibrate)
                                {static_cast<int>(SolverCommand::Kind::SetCalibration), "set_calibration"},
                                {static_cast<int>(SolverCommand::Kind::ResetAlignment), "reset_alignment"},
                                {static_cast<int>(SolverCommand::Kind::SetAlignment), "set_alignment"},
-                               {static_cast<int>(SolverCommand::Kind::SetFilterState), "set_filter_state"}};
+                               {static_cast<int>(SolverCommand::Kind::SetFilterState), "set_filter_state"},
+                               {static_cast<int>(SolverCommand::Kind::SetHandPose), "set_hand_pose"}};
+constexpr EnumName kSides[] = {{static_cast<int>(body::Side::Left), "left"},
+                               {static_cast<int>(body::Side::Right), "right"}};
 constexpr EnumName kPoses[] = {{static_cast<int>(body::RestPose::TPose), "tpose"},
                                {static_cast<int>(body::RestPose::NPose), "npose"}};
 constexpr EnumName kContacts[] = {{static_cast<int>(body::ContactPoint::LeftHeel), "left_heel"},
@@ -58,6 +61,7 @@ std::span<const EnumName> namesOf() {
   if constexpr (std::is_same_v<E, body::RestPose>) return kPoses;
   if constexpr (std::is_same_v<E, body::HeadingSource>) return kHeadings;
   if constexpr (std::is_same_v<E, body::ContactPoint>) return kContacts;
+  if constexpr (std::is_same_v<E, body::Side>) return kSides;
 }
 
 // ------------------------------------------------------------------------------------------- values
@@ -208,6 +212,10 @@ void fields(P& p, V&& v) {
     v("hysteresis_m", p.hysteresis_m);
     v("floor_height_m", p.floor_height_m);
     v("start_xy_m", p.start_xy_m);
+  } else if constexpr (std::is_same_v<T, DataGapParams>) {
+    v("reacquire_after_s", p.reacquire_after_s);
+    v("return_blend_s", p.return_blend_s);
+    v("lost_after_s", p.lost_after_s);
   } else if constexpr (std::is_same_v<T, body::UndrivenParams>) {
     v("neutral_pose", p.neutral_pose);
     v("pelvis_heading_rad", p.pelvis_heading_rad);
@@ -302,6 +310,8 @@ void fields(P& p, V&& v) {
     v("mag_match_sin_hi", p.mag_match_sin_hi);
     v("mag_coast_time_s", p.mag_coast_time_s);
     v("last_heading_correction_rad", p.last_heading_correction_rad);
+    v("heading_reacquire", p.heading_reacquire);
+    v("reacquire_left_s", p.reacquire_left_s);
     v("samples", p.samples);
   } else if constexpr (std::is_same_v<T, body::FloorContactState>) {
     v("started", p.started);
@@ -388,6 +398,37 @@ void alignmentFromJson(const Json& j, body::Alignment& a, const std::string& whe
   }
 }
 
+constexpr const char* kWristKeys[2] = {"left_wrist_m", "right_wrist_m"};
+
+Json handPlacementToJson(const body::HandPlacementParams& p) {
+  Json j = Json::object();
+  for (std::size_t h = 0; h < 2; ++h) {
+    if (p.wrist_m[h]) j[kWristKeys[h]] = write(*p.wrist_m[h]);
+  }
+  j["default_offset_m"] = write(p.default_offset_m);
+  return j;
+}
+
+void handPlacementFromJson(const Json& j, body::HandPlacementParams& p, const std::string& where) {
+  Reader r(j, where);
+  for (std::size_t h = 0; h < 2; ++h) {
+    const auto it = j.find(kWristKeys[h]);
+    if (it == j.end() || it->is_null()) continue;  // the default place
+    Vec3 wrist;
+    read(*it, wrist, where + "." + kWristKeys[h]);
+    p.wrist_m[h] = wrist;
+  }
+  r("default_offset_m", p.default_offset_m);
+}
+
+/// A quaternion given by a caller (not a stored state): four finite numbers that are not all zero, normalised.
+Quat readRotation(const Json& j, const std::string& where) {
+  const auto a = readNumbers<4>(j, where);
+  const double norm = std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2] + a[3] * a[3]);
+  if (!(norm > 1e-6)) throw FieldError(where + " is not a rotation (its norm is 0)");
+  return Quat(a[0], a[1], a[2], a[3]);
+}
+
 Json parseOrThrow(std::string_view text, const std::string& what) {
   try {
     return Json::parse(text.begin(), text.end());
@@ -418,6 +459,8 @@ std::string toJson(const SolverParams& p) {
   j["mag_calibration_s"] = p.mag_calibration_s;
   j["pose_calibration_s"] = p.pose_calibration_s;
   j["undriven"] = toObject(p.undriven);
+  j["gaps"] = toObject(p.gaps);
+  j["hand_placement"] = handPlacementToJson(p.hand_placement);
   j["gyro_bias"] = toObject(p.gyro_bias);
   j["mag_fit"] = toObject(p.mag_fit);
   j["fit_gyro_sensitivity"] = p.fit_gyro_sensitivity;
@@ -471,6 +514,10 @@ Result<SolverParams> solverParamsFromJson(std::string_view text) {
     top("mag_calibration_s", p.mag_calibration_s);
     top("pose_calibration_s", p.pose_calibration_s);
     if (j.contains("undriven")) fromObject(j.at("undriven"), p.undriven, "solver.undriven");
+    if (j.contains("gaps")) fromObject(j.at("gaps"), p.gaps, "solver.gaps");
+    if (j.contains("hand_placement")) {
+      handPlacementFromJson(j.at("hand_placement"), p.hand_placement, "solver.hand_placement");
+    }
     if (j.contains("gyro_bias")) fromObject(j.at("gyro_bias"), p.gyro_bias, "solver.gyro_bias");
     if (j.contains("mag_fit")) fromObject(j.at("mag_fit"), p.mag_fit, "solver.mag_fit");
     top("fit_gyro_sensitivity", p.fit_gyro_sensitivity);
@@ -508,6 +555,15 @@ std::string toJson(const SolverCommand& c) {
       if (c.floor_state) j["floor"] = toObject(*c.floor_state);
       break;
     }
+    case SolverCommand::Kind::SetHandPose:
+      j["side"] = write(c.side);
+      if (!c.hand_pose) {
+        j["release"] = true;
+        break;
+      }
+      j["wrist_m"] = write(c.hand_pose->wrist_m);
+      if (c.hand_pose->q_world_hand) j["q_world_hand"] = write(*c.hand_pose->q_world_hand);
+      break;
     case SolverCommand::Kind::CancelCalibration:
     case SolverCommand::Kind::ResetAlignment: break;
   }
@@ -554,6 +610,26 @@ Result<SolverCommand> solverCommandFromJson(std::string_view text) {
           c.floor_state = floor;
         }
         break;
+      case SolverCommand::Kind::SetHandPose: {
+        if (!j.contains("side")) throw FieldError("command: a set_hand_pose command needs a 'side' (left, right)");
+        r("side", c.side);
+        bool release = false;
+        r("release", release);
+        if (release) {
+          if (j.contains("wrist_m") || j.contains("q_world_hand")) {
+            throw FieldError("command: a set_hand_pose command that releases the hand has no pose");
+          }
+          break;
+        }
+        if (!j.contains("wrist_m")) {
+          throw FieldError("command: a set_hand_pose command needs a 'wrist_m' (or \"release\": true)");
+        }
+        body::HandPose pose;
+        r("wrist_m", pose.wrist_m);
+        if (j.contains("q_world_hand")) pose.q_world_hand = readRotation(j.at("q_world_hand"), "command.q_world_hand");
+        c.hand_pose = pose;
+        break;
+      }
       case SolverCommand::Kind::CancelCalibration:
       case SolverCommand::Kind::ResetAlignment: break;
     }

@@ -147,6 +147,13 @@ Vec3 unityFromWorld(const Vec3& p_world, double forward_heading_rad) {
 
 std::span<const std::string_view, kVmcBoneCount> vmcBoneNames() { return kBoneNames; }
 
+Result<VmcUndriven> parseVmcUndriven(std::string_view text) {
+  if (text == "send") return VmcUndriven::Send;
+  if (text == "omit") return VmcUndriven::Omit;
+  return makeError(ErrorCode::InvalidArgument,
+                   "undriven VMC bones: '" + std::string(text) + "' is not one of send, omit");
+}
+
 void toVmcFrame(const Snapshot& snapshot, const VmcFrameParams& params, float time_s, VmcFrame& out) {
   out.loaded = snapshot.frame_index > 0 ? 1 : 0;
   out.calibration_state = calibrationStateOf(snapshot.calibration);
@@ -156,6 +163,7 @@ void toVmcFrame(const Snapshot& snapshot, const VmcFrameParams& params, float ti
   out.time_s = time_s;
   out.root_position = Vec3::Zero();
   out.root_rotation = Quat::identity();
+  out.omit_undriven = params.undriven == VmcUndriven::Omit;
 
   const Quat q_heading = Quat::fromAxisAngle(Vec3::UnitZ(), -params.forward_heading_rad);
   std::array<Vec3, kVmcBoneCount> pivot_m{};
@@ -164,7 +172,9 @@ void toVmcFrame(const Snapshot& snapshot, const VmcFrameParams& params, float ti
     VmcBone& bone = out.bones[i];
     bone.name = spec.name;
     pivot_m[i] = pivotOf(spec, snapshot);
-    const Quat& q_world_bone = snapshot.segments[body::index(spec.node)].q_world_segment;
+    const SegmentSnapshot& segment = snapshot.segments[body::index(spec.node)];
+    bone.driven = (segment.flags & (kSegmentDriven | kSegmentTracked)) != 0;
+    const Quat& q_world_bone = segment.q_world_segment;
     if (spec.parent < 0) {
       // Hips: relative to the root, which is the Unity world origin unrotated.
       bone.position = unityFromWorld(pivot_m[i], params.forward_heading_rad);

@@ -123,6 +123,7 @@ void encodeVmcFrame(const VmcFrame& frame, std::size_t max_datagram_bytes,
     packer.message(kRoot, transformBytes(kRoot, "root"),
                    [&](OscWriter& w) { transform(w, "root", frame.root_position, frame.root_rotation); });
     for (const VmcBone& bone : frame.bones) {
+      if (frame.omit_undriven && !bone.driven) continue;
       packer.message(kBone, transformBytes(kBone, bone.name),
                      [&](OscWriter& w) { transform(w, bone.name, bone.position, bone.rotation); });
     }

@@ -342,10 +342,9 @@ Result<std::unique_ptr<VmcSender>> VmcSender::create(VmcParams params, std::shar
 }
 
 Result<std::unique_ptr<VmcSender>> startVmcSender(std::string_view host_port, std::shared_ptr<SnapshotChannel> channel,
-                                                  const Clock& clock, Logger logger) {
+                                                  const Clock& clock, Logger logger, VmcParams params) {
   auto target = parseHostPort(host_port);
   if (!target) return std::move(target).error();
-  VmcParams params;
   params.target = std::move(*target);
   auto sender = VmcSender::create(std::move(params), std::move(channel), clock, std::move(logger));
   if (!sender) return std::move(sender).error();

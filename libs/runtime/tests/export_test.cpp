@@ -3,6 +3,7 @@
 #include "temp_dir.hpp"
 #include "imucap/body/bvh.hpp"
 #include "imucap/body/bvh_export.hpp"
+#include "imucap/body/configuration.hpp"
 #include "imucap/runtime/export.hpp"
 #include "sim_recording.hpp"
 
@@ -117,11 +118,13 @@ TEST_F(ExportTest, CsvHasADocumentedHeaderAndOneRowPerFrameMatchingTheReplay) {
   ASSERT_TRUE(std::getline(text, line));
   EXPECT_EQ(line, csvHeader());
   const std::vector<std::string> header = split(line, ',');
-  EXPECT_EQ(header.size(), 6u + kNodeCount * 7u + 4u);
+  EXPECT_EQ(header.size(), 6u + kNodeCount * 8u + 6u);
   EXPECT_EQ(header[0], "frame");
   EXPECT_EQ(header[6], "pelvis_qw");
-  EXPECT_EQ(header[6 + 7 * body::index(body::NodeId::Head) + 4], "head_x_m");
-  EXPECT_EQ(header.back(), "right_confidence");
+  EXPECT_EQ(header[6 + 8 * body::index(body::NodeId::Head) + 4], "head_x_m");
+  EXPECT_EQ(header[6 + 8 * body::index(body::NodeId::Head) + 7], "head_driven");
+  EXPECT_EQ(header[header.size() - 3], "right_confidence");
+  EXPECT_EQ(header.back(), "right_hand_placement");
 
   // Compare with a replay of the same file.
   std::vector<Snapshot> snaps;
@@ -142,12 +145,134 @@ TEST_F(ExportTest, CsvHasADocumentedHeaderAndOneRowPerFrameMatchingTheReplay) {
     EXPECT_NEAR(std::stod(cells[2]), s.t_s, 1e-9);
     EXPECT_NEAR(std::stod(cells[5]), s.root_m.z(), 1e-8);
     const std::size_t head = body::index(body::NodeId::Head);
-    EXPECT_NEAR(std::stod(cells[6 + head * 7]), s.segments[head].q_world_segment.w(), 1e-8);
-    EXPECT_NEAR(std::stod(cells[6 + head * 7 + 6]), s.segments[head].joint_m.z(), 1e-8);
-    EXPECT_EQ(cells[header.size() - 4], std::string(s.hands[0].gesture_label));
+    EXPECT_NEAR(std::stod(cells[6 + head * 8]), s.segments[head].q_world_segment.w(), 1e-8);
+    EXPECT_NEAR(std::stod(cells[6 + head * 8 + 6]), s.segments[head].joint_m.z(), 1e-8);
+    for (std::size_t n = 0; n < kNodeCount; ++n) ASSERT_EQ(cells[6 + n * 8 + 7], "1") << "full suit, node " << n;
+    EXPECT_EQ(cells[header.size() - 6], std::string(s.hands[0].gesture_label));
+    EXPECT_EQ(cells[header.size() - 2], "arm");
+    EXPECT_EQ(cells[header.size() - 1], "arm");
     ++rows;
   }
   EXPECT_EQ(rows, 200u);
+  EXPECT_EQ(summary->exported, body::allNodesMask());
+  EXPECT_EQ(summary->driven_frames[0], 200u);
+}
+
+/// A recording of a partial suit (configuration), with commands.
+std::string writePartial(const fs::path& path, body::SuitConfiguration config,
+                         std::vector<testing::SimCommand> commands = {}) {
+  testing::SimRecordingParams p;
+  p.seconds = 2.0;
+  p.present_mask = body::SensorMap::defaultMap().channelMask(body::nodesOf(config));
+  p.commands = std::move(commands);
+  return testing::writeSimRecording(path, p);
+}
+
+TEST_F(ExportTest, CsvMarksDrivenSegmentsAndHowTheHandsArePlaced) {
+  const fs::path rec = dir_ / "hands.rec";
+  testing::SimCommand track;
+  track.before_frame = 100;
+  track.recorded_at = 100;
+  track.command.kind = SolverCommand::Kind::SetHandPose;
+  track.command.side = body::Side::Right;
+  track.command.hand_pose = body::HandPose{Vec3(0.2, 0.5, 1.1), std::nullopt};
+  ASSERT_EQ(writePartial(rec, body::SuitConfiguration::Hands, {track}), "");
+  auto summary = exportCsv(rec, dir_ / "hands.csv", {}, clock_);
+  ASSERT_TRUE(summary) << summary.error().describe();
+  ASSERT_EQ(summary->rows, 200u);
+  const body::NodeMask gloves = body::nodesOf(body::SuitConfiguration::Hands);
+  for (std::size_t n = 0; n < kNodeCount; ++n) {
+    EXPECT_EQ(summary->driven_frames[n], gloves.test(n) ? 200u : 0u) << n;
+  }
+  EXPECT_EQ(summary->tracked_frames[body::index(body::NodeId::RightHand)], 100u);
+  EXPECT_EQ(summary->tracked_frames[body::index(body::NodeId::LeftHand)], 0u);
+
+  std::istringstream text(readText(dir_ / "hands.csv"));
+  std::string line;
+  ASSERT_TRUE(std::getline(text, line));
+  const std::size_t columns = split(line, ',').size();
+  std::size_t row = 0;
+  while (std::getline(text, line)) {
+    const std::vector<std::string> cells = split(line, ',');
+    ASSERT_EQ(cells.size(), columns);
+    for (std::size_t n = 0; n < kNodeCount; ++n) {
+      ASSERT_EQ(cells[6 + n * 8 + 7], gloves.test(n) ? "1" : "0") << "row " << row << ", node " << n;
+    }
+    EXPECT_EQ(cells[columns - 2], "place");
+    EXPECT_EQ(cells[columns - 1], row < 100 ? "place" : "tracker") << "row " << row;
+    if (row >= 100) {
+      const std::size_t rh = body::index(body::NodeId::RightHand);
+      EXPECT_NEAR(std::stod(cells[6 + rh * 8 + 4]), 0.2, 1e-8);
+      EXPECT_NEAR(std::stod(cells[6 + rh * 8 + 6]), 1.1, 1e-8);
+    }
+    ++row;
+  }
+  EXPECT_EQ(row, 200u);
+}
+
+TEST_F(ExportTest, BvhDrivenOnlyLeavesOutTheSubtreesWithoutASensor) {
+  struct Case {
+    body::SuitConfiguration config;
+    std::vector<const char*> kept;
+    std::vector<const char*> gone;
+    std::size_t joints;
+  };
+  const std::vector<Case> cases = {
+      {body::SuitConfiguration::Upper, {"Hips", "Head", "LeftHandPinky3", "RightForeArm"},
+       {"LeftUpLeg", "RightFoot"}, kNodeCount - 6},
+      {body::SuitConfiguration::Hands, {"Hips", "Spine", "LeftShoulder", "RightArm", "RightHandThumb3"},
+       {"Head", "LeftUpLeg", "RightLeg"}, 32 + 2 + 2 * 3},
+      {body::SuitConfiguration::Lower, {"Hips", "LeftFoot", "RightLeg"}, {"Spine", "Head", "LeftHand"}, 7},
+  };
+  for (const Case& c : cases) {
+    const std::string name(body::toString(c.config));
+    const fs::path rec = dir_ / (name + ".rec");
+    ASSERT_EQ(writePartial(rec, c.config), "") << name;
+    ExportParams params;
+    params.driven_only = true;
+    const fs::path out = dir_ / (name + ".bvh");
+    auto summary = exportBvh(rec, out, params, clock_);
+    ASSERT_TRUE(summary) << name << ": " << summary.error().describe();
+    EXPECT_EQ(summary->exported.count(), c.joints) << name;
+    auto clip = body::parseBvh(readText(out));
+    ASSERT_TRUE(clip) << name << ": " << clip.error().describe();
+    EXPECT_EQ(clip->joints.size(), c.joints) << name;
+    EXPECT_EQ(clip->frame_count, summary->rows) << name;
+    for (const char* joint : c.kept) EXPECT_TRUE(clip->findJoint(joint)) << name << ": " << joint;
+    for (const char* joint : c.gone) EXPECT_FALSE(clip->findJoint(joint)) << name << ": " << joint;
+    // Without the option the whole skeleton is written, the undriven segments holding their neutral pose.
+    ExportParams all;
+    const fs::path full = dir_ / (name + "_all.bvh");
+    auto everything = exportBvh(rec, full, all, clock_);
+    ASSERT_TRUE(everything) << name;
+    EXPECT_EQ(everything->exported, body::allNodesMask());
+    auto full_clip = body::parseBvh(readText(full));
+    ASSERT_TRUE(full_clip);
+    EXPECT_EQ(full_clip->joints.size(), kNodeCount);
+  }
+}
+
+TEST_F(ExportTest, BvhDrivenOnlyKeepsAHandThatATrackerPlaced) {
+  // Legs only, and a tracker pose for the left hand: the left arm chain up to the hand stays, its fingers do not.
+  const fs::path rec = dir_ / "lower.rec";
+  testing::SimCommand track;
+  track.command.kind = SolverCommand::Kind::SetHandPose;
+  track.command.side = body::Side::Left;
+  track.command.hand_pose = body::HandPose{Vec3(-0.2, 0.5, 1.1), Quat::fromAxisAngle(Vec3::UnitZ(), 1.0)};
+  ASSERT_EQ(writePartial(rec, body::SuitConfiguration::Lower, {track}), "");
+  ExportParams params;
+  params.driven_only = true;
+  auto summary = exportBvh(rec, dir_ / "lower.bvh", params, clock_);
+  ASSERT_TRUE(summary) << summary.error().describe();
+  auto clip = body::parseBvh(readText(dir_ / "lower.bvh"));
+  ASSERT_TRUE(clip) << clip.error().describe();
+  EXPECT_EQ(clip->joints.size(), 7u + 5u);  // legs and pelvis; chest, left shoulder, upper arm, forearm, hand
+  const auto hand = clip->findJoint("LeftHand");
+  ASSERT_TRUE(hand);
+  ASSERT_TRUE(clip->joints[*hand].end_site);  // ends at the straight middle fingertip
+  EXPECT_GT(clip->joints[*hand].end_site->norm(), 10.0);
+  EXPECT_FALSE(clip->findJoint("LeftHandIndex1"));
+  EXPECT_FALSE(clip->findJoint("RightHand"));
 }
 
 TEST_F(ExportTest, RefusesAnExistingOutputUnlessOverwriting) {

@@ -5,6 +5,7 @@
 #include "sim_frames.hpp"
 #include "snapshot_compare.hpp"
 
+#include "imucap/body/configuration.hpp"
 #include "imucap/fusion/calibration.hpp"
 #include "imucap/runtime/replay.hpp"
 #include "imucap/runtime/session.hpp"
@@ -14,6 +15,8 @@
 
 #include <unistd.h>
 
+#include <cmath>
+#include <algorithm>
 #include <filesystem>
 #include <functional>
 #include <thread>
@@ -308,6 +311,9 @@ TEST_F(LiveSession, ARecordingReplaysToTheLiveResultBitForBit) {
   params.solver.gyro_calibration_s = 3.0;
   params.solver.pose_calibration_s = 1.0;
   params.solver.alignment.heading_source = body::HeadingSource::Given;
+  // Only solved frames publish here, so that the newest snapshot is the last frame's once the suit has stopped
+  // (the quiet republication marks the nodes stale, which the replay does not see).
+  params.quiet_publish_s = 0.0;
   startBoth("builtin:tpose", 200, params);
   auto channel = session_->subscribe();
   ASSERT_TRUE(session_->calibrate(CalibrationStep::Gyro));
@@ -359,6 +365,150 @@ TEST_F(LiveSession, ARecordingReplaysToTheLiveResultBitForBit) {
   }
   EXPECT_LT(worst_deg, 4.0);
   std::filesystem::remove(path);
+}
+
+TEST_F(LiveSession, TrackerHandPosesOnAHandsOnlySuitAreRecordedAndReplayBitForBit) {
+  const std::filesystem::path path =
+      std::filesystem::temp_directory_path() / ("imucap_hands_" + std::to_string(::getpid()) + ".imucap");
+  std::filesystem::remove(path);
+  suit_params_.fitted_mask =
+      body::SensorMap::defaultMap().channelMask(body::nodesOf(body::SuitConfiguration::Hands));
+  SessionParams params;
+  params.quiet_publish_s = 0.0;  // only solved frames publish: the newest snapshot is the last frame's at the end
+  startBoth("builtin:idle", 200, params);
+  auto channel = session_->subscribe();
+  ASSERT_TRUE(takeUntil(*channel, [](const Snapshot& s) { return s.frame_index >= 20; }, 10s));
+  constexpr std::size_t kLeft = body::index(body::NodeId::LeftHand);
+  constexpr std::size_t kRight = body::index(body::NodeId::RightHand);
+  {
+    const Snapshot& s = channel->front();
+    EXPECT_TRUE(s.segments[kLeft].flags & kSegmentPlaced);
+    EXPECT_FALSE(s.segments[body::index(body::NodeId::LeftForearm)].flags & kSegmentDriven);
+  }
+  // Bad poses fail at once, on the calling thread.
+  body::HandPose bad;
+  bad.wrist_m = Vec3(0.0, std::nan(""), 1.0);
+  EXPECT_FALSE(session_->setHandPose(body::Side::Left, bad));
+  EXPECT_FALSE(session_->setHandPose(body::Side::Center, body::HandPose{}));
+
+  // A pose set before the recording starts is carried into it (restored by its first commands).
+  body::HandPose right;
+  right.wrist_m = Vec3(0.3, 0.4, 1.2);
+  right.q_world_hand = Quat::fromAxisAngle(Vec3(0, 0, 1), 0.8);
+  ASSERT_TRUE(session_->setHandPose(body::Side::Right, right));
+  ASSERT_TRUE(takeUntil(*channel, [&](const Snapshot& s) {
+    return (s.segments[kRight].flags & kSegmentTracked) != 0;
+  }, 5s));
+  EXPECT_EQ(channel->front().segments[kRight].joint_m, right.wrist_m);
+  EXPECT_LT(radToDeg(channel->front().segments[kRight].q_world_segment.angleTo(*right.q_world_hand)), 1e-9);
+
+  ASSERT_TRUE(session_->startRecording(path));
+  // A tracker at its own rate: a stream of poses, the newest before each frame applied and recorded.
+  for (int k = 0; k < 40; ++k) {
+    body::HandPose left;
+    left.wrist_m = Vec3(-0.2 + 0.01 * k, 0.5, 1.1 + 0.005 * k);
+    if (k % 2 == 0) left.q_world_hand = Quat::fromAxisAngle(Vec3(1, 0, 1), 0.05 * k);
+    ASSERT_TRUE(session_->setHandPose(body::Side::Left, left));
+    std::this_thread::sleep_for(5ms);
+  }
+  const Vec3 last_left(-0.2 + 0.01 * 39, 0.5, 1.1 + 0.005 * 39);
+  ASSERT_TRUE(takeUntil(*channel, [&](const Snapshot& s) { return s.segments[kLeft].joint_m == last_left; }, 5s));
+  // The right hand kept the pose it had before the recording began.
+  EXPECT_TRUE(channel->front().segments[kRight].flags & kSegmentTracked);
+  EXPECT_EQ(channel->front().segments[kRight].joint_m, right.wrist_m);
+  ASSERT_TRUE(session_->setHandPose(body::Side::Right, std::nullopt));  // released: back to its place
+  ASSERT_TRUE(takeUntil(*channel, [&](const Snapshot& s) {
+    return (s.segments[kRight].flags & kSegmentTracked) == 0 && s.recording.frames > 100;
+  }, 10s));
+  EXPECT_TRUE(channel->front().segments[kRight].flags & kSegmentPlaced);
+  suit_->stop();
+  ASSERT_TRUE(waitUntil([&] {
+    const SessionStats s = session_->stats();
+    return s.frames_solved == s.frames_received;
+  }, 5s));
+  ASSERT_TRUE(session_->stopRecording());
+  ASSERT_TRUE(waitUntil([&] { return channel->take() || channel->front().frame_index == session_->stats().frames_solved; },
+                        5s));
+  while (channel->take()) {
+  }
+  const Snapshot live = channel->front();
+  ASSERT_EQ(live.frame_index, session_->stats().frames_solved);
+  EXPECT_TRUE(live.segments[kLeft].flags & kSegmentTracked);
+
+  auto replay = Replay::open(path);
+  ASSERT_TRUE(replay) << replay.error().describe();
+  Snapshot last{};
+  std::uint64_t tracked_frames = 0;
+  std::uint64_t right_tracked_frames = 0;
+  auto summary = (*replay)->run([&](const Snapshot& s) {
+    last = s;
+    if (s.segments[kLeft].flags & kSegmentTracked) ++tracked_frames;
+    if (s.segments[kRight].flags & kSegmentTracked) ++right_tracked_frames;
+    return true;
+  }, clock_);
+  ASSERT_TRUE(summary) << summary.error().describe();
+  EXPECT_EQ(summary->command_errors, 0u);
+  EXPECT_GE(summary->commands, 3u);  // the restored right pose, at least one left pose, the release
+  EXPECT_GT(tracked_frames, 0u);
+  EXPECT_GT(right_tracked_frames, 0u) << "the pose set before the recording is in it";
+  last.frame_index = live.frame_index;
+  const std::string diff = testing::firstDifference(live, last);
+  EXPECT_TRUE(diff.empty()) << diff;
+  std::filesystem::remove(path);
+}
+
+TEST_F(LiveSession, AFiveSecondNetworkCutIsShownAndRecoveredWithoutAJump) {
+  // The suit's network goes for 5 s while it streams: consumers keep getting snapshots that say so (the link
+  // reconnecting, every node stale, then lost), the session claims the suit again by itself, and the pose goes on
+  // from where it was (the performer stands and sways).
+  suit_params_.faults.cuts = {{3.0, 5.0}};
+  // The field gives each filter its heading back after the gap: an ideal magnetometer stands in for a calibrated
+  // one (without any, a 6-axis heading cannot be recovered after a gap in which the sensor turned).
+  suit_params_.sensor.error_model = sim::ErrorModel::Off;
+  SessionParams params;
+  params.solver.use_uncalibrated_mag = true;
+  startBoth("builtin:idle", 200, params);
+  auto channel = session_->subscribe();
+  ASSERT_TRUE(channel);
+  ASSERT_TRUE(takeUntil(*channel, [](const Snapshot& s) { return s.t_s > 2.5; }, 10s));
+  const Snapshot before = channel->front();
+  for (const SegmentSnapshot& seg : before.segments) ASSERT_TRUE(seg.flags & kSegmentDriven);
+  const auto all = [](const Snapshot& s, std::uint16_t flag) {
+    return std::all_of(s.segments.begin(), s.segments.end(), [flag](const SegmentSnapshot& g) {
+      return (g.flags & flag) != 0 && (g.flags & (kSegmentDriven | kSegmentPresent)) == 0;
+    });
+  };
+  ASSERT_TRUE(takeUntil(*channel, [&](const Snapshot& s) { return all(s, kSegmentStale); }, 10s))
+      << "no snapshot showed the nodes stale";
+  const std::uint64_t frame_in_cut = channel->front().frame_index;
+  ASSERT_TRUE(takeUntil(*channel, [&](const Snapshot& s) {
+    return all(s, kSegmentLost) && s.hardware.phase == LinkPhase::Reconnecting;
+  }, 10s)) << "no snapshot showed the link reconnecting and the nodes lost";
+  EXPECT_EQ(channel->front().frame_index, frame_in_cut) << "no frame was solved during the cut";
+  const Snapshot last_held = channel->front();
+  // Back: streaming, every node driven again, a reconnect counted.
+  ASSERT_TRUE(takeUntil(*channel, [&](const Snapshot& s) {
+    return s.hardware.phase == LinkPhase::Streaming && s.frame_index > frame_in_cut + 800;
+  }, 30s)) << "the session did not recover";
+  const Snapshot after = channel->front();
+  EXPECT_GE(after.hardware.reconnects, 1u);
+  EXPECT_GT(after.t_s, last_held.t_s + 4.0) << "session time counts the cut";
+  // Each segment turned across the cut as much as the performer's did (the fingers change gesture meanwhile):
+  // the filters found their sensors again, no segment kept a stale pose or jumped elsewhere.
+  const auto motion = bodyMotion("builtin:idle", kSeed);
+  const sim::BodyTruth truth_before = motion->truth(static_cast<double>(last_held.device_time_us) * 1e-6);
+  const sim::BodyTruth truth_after = motion->truth(static_cast<double>(after.device_time_us) * 1e-6);
+  // Finger segments get a wider margin: they may be in the middle of a gesture change, where their filters lag by
+  // several degrees whether or not there was a cut (a stale heading would be tens of degrees off).
+  for (std::size_t n = 0; n < kNodeCount; ++n) {
+    EXPECT_TRUE(after.segments[n].flags & kSegmentDriven) << n;
+    EXPECT_FALSE(after.segments[n].flags & (kSegmentStale | kSegmentLost)) << n;
+    const double solved = last_held.segments[n].q_world_segment.angleTo(after.segments[n].q_world_segment);
+    const double truth = truth_before.q_world_segment[n].angleTo(truth_after.q_world_segment[n]);
+    const bool finger = body::fingerOf(body::nodeAt(n)).has_value();
+    EXPECT_LT(radToDeg(std::abs(solved - truth)), finger ? 12.0 : 6.0) << body::nodeName(body::nodeAt(n));
+  }
+  EXPECT_EQ(session_->stats().frames_dropped, 0u);
 }
 
 }  // namespace

@@ -24,15 +24,20 @@ inline std::shared_ptr<const sim::BodyMotion> bodyMotion(const std::string& spec
 
 class SimFrames {
  public:
-  SimFrames(std::shared_ptr<const sim::BodyMotion> motion, std::uint16_t rate_hz, std::uint64_t seed = 5)
-      : motion_(std::move(motion)), rate_hz_(rate_hz), generator_(suitParams(motion_, rate_hz, seed)) {}
+  /// `present_mask`: the channels the suit has fitted (a suit configuration), all by default.
+  SimFrames(std::shared_ptr<const sim::BodyMotion> motion, std::uint16_t rate_hz, std::uint64_t seed = 5,
+            std::uint64_t present_mask = protocol::kAllChannelsMask)
+      : motion_(std::move(motion)),
+        rate_hz_(rate_hz),
+        present_mask_(present_mask),
+        generator_(suitParams(motion_, rate_hz, seed)) {}
   SimFrames(const SimFrames&) = delete;
   SimFrames& operator=(const SimFrames&) = delete;
 
   /// The next frame (device time k / rate, starting at 0).
   const protocol::DataFrame& next() {
     const auto t_us = static_cast<std::uint64_t>(std::llround(static_cast<double>(k_) * 1e6 / rate_hz_));
-    generator_.build(t_us, protocol::kAllChannelsMask, rate_hz_, frame_);
+    generator_.build(t_us, present_mask_, rate_hz_, frame_);
     frame_.session_id = 1;
     frame_.sequence = static_cast<std::uint32_t>(k_);
     ++k_;
@@ -56,6 +61,7 @@ class SimFrames {
  private:
   std::shared_ptr<const sim::BodyMotion> motion_;
   std::uint16_t rate_hz_;
+  std::uint64_t present_mask_;
   sim::FrameGenerator generator_;
   protocol::DataFrame frame_{};
   std::uint64_t k_ = 0;

@@ -29,6 +29,7 @@ struct SimRecordingParams {
   double seconds = 3.0;
   std::vector<SimCommand> commands;
   std::size_t drop_every = 0;  ///< > 0: leave out every n-th frame (lost on the link)
+  std::uint64_t present_mask = protocol::kAllChannelsMask;  ///< the channels fitted (a suit configuration)
 };
 
 inline std::string settingsJson(const SolverParams& params) {
@@ -61,6 +62,7 @@ inline std::string writeSimRecording(const std::filesystem::path& path, const Si
   hello.name = suit.name;
   hello.sample_rate_hz = suit.sample_rate_hz;
   hello.sample_rates_hz = suit.sample_rates_hz;
+  hello.fitted_mask = p.present_mask;
   (*recorder)->record(RecordKind::Hello, protocol::encode(hello));
 
   const auto frames = static_cast<std::uint64_t>(p.seconds * p.rate_hz);
@@ -69,7 +71,7 @@ inline std::string writeSimRecording(const std::filesystem::path& path, const Si
   frame.session_id = 9;
   std::uint64_t recorded = 0;
   for (std::uint64_t k = 0; k < frames; ++k) {
-    generator.build(k * period_us, protocol::kAllChannelsMask, p.rate_hz, frame);
+    generator.build(k * period_us, p.present_mask, p.rate_hz, frame);
     frame.sequence = static_cast<std::uint32_t>(k);
     clock.advance(std::chrono::microseconds(period_us));
     if (p.drop_every > 0 && k % p.drop_every == p.drop_every - 1) continue;

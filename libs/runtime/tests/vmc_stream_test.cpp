@@ -105,6 +105,52 @@ TEST(VmcOsc, FullFrameSplitsIntoBundlesThatFitTheDatagramLimit) {
   EXPECT_EQ(again, datagrams);
 }
 
+TEST(VmcOsc, OmittedUndrivenBonesAreNotSentAndSentOnesAreUnchanged) {
+  // A gloves-only suit: the 30 finger bones and the two hands are driven, nothing else.
+  const Snapshot snapshot = withOnlyDriven(posedSnapshot({{NodeId::LeftIndexProximal, rotX(-60)}}),
+                                           body::gloveNodesMask(body::Side::Left) |
+                                               body::gloveNodesMask(body::Side::Right));
+  VmcFrameParams params;
+  std::vector<std::vector<std::uint8_t>> datagrams;
+  const auto messagesOf = [&](const VmcFrame& frame) {
+    encodeVmcFrame(frame, 1400, datagrams);
+    std::vector<OscMessage> out;
+    for (const auto& d : datagrams) {
+      const auto part = readBundle(d);
+      out.insert(out.end(), part.begin(), part.end());
+    }
+    return out;
+  };
+  const VmcFrame all = frameOf(snapshot, params);
+  const std::vector<OscMessage> every = messagesOf(all);
+  ASSERT_EQ(every.size(), 3 + kVmcBoneCount) << "send (the default): every bone, driven or not";
+  params.undriven = VmcUndriven::Omit;
+  const VmcFrame some = frameOf(snapshot, params);
+  const std::vector<OscMessage> driven = messagesOf(some);
+  ASSERT_EQ(driven.size(), 3u + 32u);
+  EXPECT_LE(datagrams.size(), 3u);  // 35 messages instead of 52: one datagram fewer
+  EXPECT_EQ(driven[0].address, "/VMC/Ext/OK");
+  EXPECT_EQ(driven[2].address, "/VMC/Ext/Root/Pos");
+  std::map<std::string, OscMessage> by_name;
+  for (const OscMessage& m : every) {
+    if (m.address == "/VMC/Ext/Bone/Pos") by_name[m.strings[0]] = m;
+  }
+  for (std::size_t i = 3; i < driven.size(); ++i) {
+    const OscMessage& m = driven[i];
+    ASSERT_EQ(m.address, "/VMC/Ext/Bone/Pos");
+    const std::string& name = m.strings[0];
+    const bool finger_or_hand = name.find("Thumb") != std::string::npos || name.find("Index") != std::string::npos ||
+                                name.find("Middle") != std::string::npos || name.find("Ring") != std::string::npos ||
+                                name.find("Little") != std::string::npos || name == "LeftHand" || name == "RightHand";
+    EXPECT_TRUE(finger_or_hand) << name;
+    EXPECT_EQ(m.floats, by_name.at(name).floats) << name << ": the same values as when every bone is sent";
+  }
+  // Not loaded yet: status only, as before.
+  Snapshot empty;
+  const VmcFrame status = frameOf(empty, params);
+  EXPECT_EQ(messagesOf(status).size(), 2u);
+}
+
 TEST(VmcOsc, BoneNamesAreTheUnityHumanBodyBones) {
   const auto names = vmcBoneNames();
   std::vector<std::string_view> sorted(names.begin(), names.end());

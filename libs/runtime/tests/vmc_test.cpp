@@ -263,6 +263,43 @@ TEST(VmcFrames, UnityForwardKinematicsOfTheSentBonesLandsOnOurJoints) {
   EXPECT_EQ(world.size(), kVmcBoneCount);
 }
 
+TEST(VmcFrames, BonesOfUndrivenSegmentsAreMarked) {
+  // An upper-body suit whose right arm lost its sensors, and a left glove without sensors placed by a tracker.
+  body::NodeMask fitted = body::allNodesMask();
+  for (const NodeId n : {NodeId::LeftThigh, NodeId::LeftShank, NodeId::LeftFoot, NodeId::RightThigh, NodeId::RightShank,
+                         NodeId::RightFoot, NodeId::RightUpperArm, NodeId::RightForearm}) {
+    fitted.reset(index(n));
+  }
+  fitted &= ~body::gloveNodesMask(body::Side::Left);
+  Snapshot snapshot = withOnlyDriven(posedSnapshot({}), fitted);
+  snapshot.segments[index(NodeId::LeftHand)].flags |= kSegmentTracked | kSegmentPlaced;
+  VmcFrameParams params;
+  EXPECT_EQ(params.undriven, VmcUndriven::Send);
+  const VmcFrame sent = frameOf(snapshot, params);
+  EXPECT_FALSE(sent.omit_undriven);
+  for (const char* name : {"Hips", "Spine", "Chest", "Neck", "Head", "RightShoulder", "RightHand", "LeftHand"}) {
+    EXPECT_TRUE(boneNamed(sent, name).driven) << name;
+  }
+  for (const char* name : {"LeftUpperLeg", "RightFoot", "RightUpperArm", "RightLowerArm", "LeftIndexDistal",
+                           "LeftThumbProximal"}) {
+    EXPECT_FALSE(boneNamed(sent, name).driven) << name;
+  }
+  params.undriven = VmcUndriven::Omit;
+  const VmcFrame omitted = frameOf(snapshot, params);
+  EXPECT_TRUE(omitted.omit_undriven);
+  // The marks do not change the values: the same bones, positions and rotations either way.
+  for (std::size_t i = 0; i < kVmcBoneCount; ++i) {
+    EXPECT_EQ(omitted.bones[i].driven, sent.bones[i].driven);
+    EXPECT_EQ(omitted.bones[i].position, sent.bones[i].position);
+  }
+
+  ASSERT_TRUE(parseVmcUndriven("send"));
+  EXPECT_EQ(*parseVmcUndriven("omit"), VmcUndriven::Omit);
+  auto bad = parseVmcUndriven("hide");
+  ASSERT_FALSE(bad);
+  EXPECT_NE(bad.error().message.find("'hide' is not one of send, omit"), std::string::npos) << bad.error().message;
+}
+
 TEST(VmcFrames, StatusFollowsTheSnapshot) {
   Snapshot snapshot;  // nothing solved yet
   VmcFrame frame = frameOf(snapshot);

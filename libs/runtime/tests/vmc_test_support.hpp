@@ -61,6 +61,14 @@ inline Snapshot posedSnapshot(const std::map<NodeId, Quat>& local, double headin
   return snapshot;
 }
 
+/// The snapshot of a suit with only `fitted` driven: the other segments lose kSegmentDriven / kSegmentPresent.
+inline Snapshot withOnlyDriven(Snapshot snapshot, const body::NodeMask& fitted) {
+  for (std::size_t i = 0; i < kNodeCount; ++i) {
+    if (!fitted.test(i)) snapshot.segments[i].flags &= static_cast<std::uint16_t>(~(kSegmentDriven | kSegmentPresent));
+  }
+  return snapshot;
+}
+
 inline const VmcBone& boneNamed(const VmcFrame& frame, std::string_view name) {
   for (const VmcBone& bone : frame.bones) {
     if (bone.name == name) return bone;

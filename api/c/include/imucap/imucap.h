@@ -30,6 +30,7 @@
  *     imucap_session_destroy() (destroy must be the last call, made when no other call on the session runs).
  *     Control calls (connect, disconnect, calibrate, scene, recording, stats) are serialised inside the session:
  *     a second one waits for the first; connect waits up to the configured find timeout.
+ *     imucap_session_set_hand_pose() and _clear_hand_pose() are not control calls: they never wait for them.
  *   - imucap_session_poll() and imucap_session_next_log() never wait for a control call, the network or the solver:
  *     they copy what is there and return. Two polls on one session at the same time: the second returns
  *     IMUCAP_ERROR_BUSY (poll from one thread, typically the render thread).
@@ -149,7 +150,15 @@ enum {
   IMUCAP_SEGMENT_MAG_CALIBRATED = 1 << 4,
   IMUCAP_SEGMENT_MAG_DISTURBED = 1 << 5,    /**< the magnetometer is ignored right now (disturbed field) */
   IMUCAP_SEGMENT_AT_REST = 1 << 6,
-  IMUCAP_SEGMENT_HAS_END = 1 << 7           /**< end_m is set (head top, toe tips, fingertips) */
+  IMUCAP_SEGMENT_HAS_END = 1 << 7,          /**< end_m is set (head top, toe tips, fingertips) */
+  /** A hand whose arm carries no sensor (gloves only, one glove), placed at its configured place or at a tracker's
+   *  pose (imucap_session_set_hand_pose) instead of at the end of its forearm. */
+  IMUCAP_SEGMENT_PLACED = 1 << 8,
+  IMUCAP_SEGMENT_TRACKED = 1 << 9,          /**< a hand that follows a tracker pose (imucap_session_set_hand_pose) */
+  /** The node's sensor has no data right now (a dropout, lost frames, a network cut): the segment is held at its
+   *  last rotation on its parent ... */
+  IMUCAP_SEGMENT_STALE = 1 << 10,
+  IMUCAP_SEGMENT_LOST = 1 << 11             /**< ... and has had none for over a second (still held) */
 };
 
 typedef struct imucap_segment {       /* 60 bytes */
@@ -354,10 +363,20 @@ IMUCAP_API void imucap_session_destroy(imucap_session* session);
 IMUCAP_API int32_t imucap_session_connect(imucap_session* session, const char* device);
 
 /** Options of the built-in simulator (a simulated suit in this process, on the loopback interface). */
+/** Suit configurations: which nodes a suit has fitted (docs/body.md), for imucap_simulator_config.configuration. */
+enum {
+  IMUCAP_CONFIGURATION_FULL = 0,       /**< all 47 nodes */
+  IMUCAP_CONFIGURATION_UPPER = 1,      /**< pelvis, chest, head, shoulders, arms and both gloves (41) */
+  IMUCAP_CONFIGURATION_LOWER = 2,      /**< pelvis, thighs, shanks and feet (7) */
+  IMUCAP_CONFIGURATION_HANDS = 3,      /**< both gloves (32) */
+  IMUCAP_CONFIGURATION_LEFT_HAND = 4,  /**< the left glove (16) */
+  IMUCAP_CONFIGURATION_RIGHT_HAND = 5  /**< the right glove (16) */
+};
+
 typedef struct imucap_simulator_config {
   uint32_t struct_size;               /**< sizeof(imucap_simulator_config) */
   uint16_t sample_rate_hz;            /**< 100, 200, 400, 500 or 1000; default 200 */
-  uint16_t reserved0;
+  uint16_t configuration;             /**< the nodes fitted, IMUCAP_CONFIGURATION_*; default FULL */
   uint64_t seed;                      /**< every random choice (mounting, noise); default 1 */
   float height_m;                     /**< the simulated performer's height, m (0.5..2.5); default 1.75 */
   /** The performer first holds a still T-pose this long (time for the gyro and T-pose calibration), then blends
@@ -390,6 +409,30 @@ IMUCAP_API int32_t imucap_session_poll(imucap_session* session, imucap_frame* ou
 IMUCAP_API int32_t imucap_session_calibrate(imucap_session* session, int32_t step);
 /** Cancels the running step, if any. Errors: STATE (not connected). */
 IMUCAP_API int32_t imucap_session_cancel_calibration(imucap_session* session);
+
+/** A hand's pose from another tracker (a VR controller, a camera), for a hand whose arm carries no sensor
+ *  (gloves only, one glove; docs/body.md "Hands without arms"). Such a hand otherwise floats at its configured
+ *  place in front of the body; with a tracker pose its wrist (the hand segment's joint) goes to `position_m`
+ *  (world ENU x, y, z, metres) and, when `q_world_hand` (w, x, y, z; any non-zero length, normalised here) is not
+ *  NULL, the hand takes that orientation and its fingers turn with it, keeping the glove's finger angles relative
+ *  to the hand. NULL `q_world_hand`: the glove (or, without one, the neutral rule) keeps turning the hand.
+ *  q_world_hand rotates hand-segment vectors into the world; the hand's frame is the body frame (x forward, y left,
+ *  z up) when the performer stands in the T-pose, so a left hand held out sideways with the palm down and the
+ *  thumb forward has the body's heading rotation. From Unity: the position by imucap_unity_position() (its own
+ *  inverse); the orientation by undoing imucap_unity_segment_rotation(): q_world_hand =
+ *  imucap_unity_rotation(r * (-90 degrees about Unity's y)) for a Unity world rotation r of the avatar's hand bone
+ *  relative to its T-pose (docs/api.md).
+ *  A hand whose arm is tracked by the suit stays at the end of its forearm; the pose is kept and used if the
+ *  arm has no sensor. Shown in frames by IMUCAP_SEGMENT_TRACKED and IMUCAP_SEGMENT_PLACED on the hand segment.
+ *  hand: IMUCAP_HAND_LEFT or IMUCAP_HAND_RIGHT. Does not wait: the pose is applied (and recorded, so a replay
+ *  reproduces it) before the next frame; a newer pose for the same hand given before that replaces it, so call it
+ *  at the tracker's rate from any thread. Never waits for connect or the other control calls.
+ *  Errors: INVALID_ARGUMENT (hand, NULL position_m, a number not finite, the wrist more than 1000 m from the
+ *  origin, a zero quaternion), STATE (not connected). */
+IMUCAP_API int32_t imucap_session_set_hand_pose(imucap_session* session, int32_t hand, const float position_m[3],
+                                                const float q_world_hand[4]);
+/** Releases a hand from its tracker pose: it returns to its configured place. Same rules and errors. */
+IMUCAP_API int32_t imucap_session_clear_hand_pose(imucap_session* session, int32_t hand);
 
 /** Loads a scene (docs/interact.md: objects, colliders, what can be grabbed), as JSON text or from a file. Before
  *  connecting it is checked and kept for the connection. Errors: INVALID_ARGUMENT (the message says what is wrong),

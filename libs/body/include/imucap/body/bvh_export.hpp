@@ -40,6 +40,12 @@ class BvhWriter {
 
   /// The clip so far (hierarchy in centimetres, frames as added).
   const BvhClip& clip() const { return clip_; }
+  /// The clip so far with only the joints of the nodes in `keep` and of their ancestors: every subtree without a
+  /// node of `keep` is left out (the root always stays). A joint whose children are all left out ends in an End
+  /// Site at its first child's joint (a hand: at its straight middle fingertip), so its bone keeps its length.
+  BvhClip clipOf(const NodeMask& keep) const;
+  /// The nodes clipOf(keep) writes as joints.
+  NodeMask jointsOf(const NodeMask& keep) const;
   /// The BVH joint index of a node (empty for fingers when they are left out).
   std::optional<std::size_t> jointOf(NodeId node) const { return joint_of_[index(node)]; }
 
@@ -54,6 +60,7 @@ class BvhWriter {
   BvhClip clip_;
   std::array<std::optional<std::size_t>, kNodeCount> joint_of_{};
   std::vector<NodeId> node_of_joint_;
+  std::array<std::optional<Vec3>, kNodeCount> leaf_end_{};  ///< End Site of a hand without fingers, cm
   Quat c_;  ///< world -> BVH
   Quat b_;  ///< body -> BVH
 };

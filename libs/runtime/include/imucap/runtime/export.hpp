@@ -4,15 +4,18 @@
 // BVH: libs/body's BvhWriter (bvh_export.hpp: all 47 segments with Mixamo-style names, fingers, End Sites, Y up,
 // centimetres, T-pose rest), resampled from the sensor rate to a fixed frame rate: output frame k shows the body at
 // session time k / fps, each segment slerped and the root lerped between the two solved frames around that time.
-// The root carries the pelvis position (root motion).
+// The root carries the pelvis position (root motion). With `driven_only`, every subtree without a segment that was
+// driven (by its sensor, or a hand by a tracker pose) in some frame is left out; the ancestors of driven segments
+// stay (docs/recording.md).
 //
 // CSV: one row per solved frame, comma-separated, '.' decimals, a header line naming every column:
 //   frame, sequence, t_s, root_x_m, root_y_m, root_z_m,
 //   then per segment in node order, named by body::nodeName (pelvis, chest, head, left_shoulder, ...):
 //   <name>_qw, <name>_qx, <name>_qy, <name>_qz (q_world_segment), <name>_x_m, <name>_y_m, <name>_z_m (its joint,
-//   world ENU, metres),
+//   world ENU, metres), <name>_driven (1: its sensor drove it in this frame, 0: it followed the undriven rule),
 //   then left_gesture, left_confidence, right_gesture, right_confidence (the stable gesture label, "" none, and the
-//   classifier's confidence).
+//   classifier's confidence), then left_hand_placement, right_hand_placement (arm: at the end of the forearm,
+//   place: at the configured place of a hand whose arm has no sensor, tracker: at a tracker's pose).
 //
 // A damaged recording exports what was readable; the summary's replay.damaged says what was lost.
 
@@ -20,6 +23,7 @@
 #include "imucap/core/time.hpp"
 #include "imucap/runtime/replay.hpp"
 
+#include <array>
 #include <atomic>
 #include <filesystem>
 #include <functional>
@@ -30,6 +34,10 @@ struct ExportParams {
   double bvh_fps = 60.0;        ///< BVH frame rate, frames per second (1..1000)
   bool include_fingers = true;  ///< BVH: false ends the hands in an End Site
   bool overwrite = false;       ///< false: refuse to replace an existing output file
+  /// BVH: leave out the subtrees that hold no driven segment (e.g. the legs of an upper-body suit); every ancestor
+  /// of a driven segment stays. A segment counts as driven when its sensor drove it, or a tracker placed it (a
+  /// hand), in at least one solved frame.
+  bool driven_only = false;
   /// Called now and then with the fraction of the recording read (0..1), on the calling thread.
   std::function<void(double)> progress;
   /// When given and set, the export stops, removes the unfinished output and fails with Cancelled.
@@ -40,6 +48,11 @@ struct ExportSummary {
   ReplaySummary replay;
   std::uint64_t rows = 0;  ///< CSV rows or BVH frames written
   std::uint64_t bytes = 0; ///< bytes of the output file
+  /// Per segment (node order): the solved frames in which its sensor drove it (in the others it followed the
+  /// undriven rule), and in which it followed a tracker pose (hands only).
+  std::array<std::uint64_t, kNodeCount> driven_frames{};
+  std::array<std::uint64_t, kNodeCount> tracked_frames{};
+  body::NodeMask exported;  ///< BVH: the segments written as joints (CSV: all)
 };
 
 /// Replays `recording` and writes a BVH file. Errors: the recording's (NotFound, Corrupt, ...), Io (output exists

@@ -21,6 +21,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 
 namespace imucap::runtime {
@@ -33,6 +34,10 @@ struct SessionParams {
   bool load_calibration_from_suit = true; ///< read every channel's stored calibration at start
   bool store_calibration_on_suit = true;  ///< write the result of each finished Gyro/Mag step back
   std::size_t queue_capacity = 8192;      ///< frames between the I/O and the processing thread
+  /// When no frame has come for this long (a lost link, a network cut), the newest snapshot is published again
+  /// this often, with the link's state and every node that delivered before flagged Stale, and Lost after the
+  /// solver's gaps.lost_after_s, so that consumers see what happened. 0: only frames publish.
+  double quiet_publish_s = 0.25;
 };
 
 struct SessionStats {
@@ -67,6 +72,13 @@ class Session {
   virtual Status calibrate(CalibrationStep step) = 0;
   virtual Status cancelCalibration() = 0;
   virtual Status loadScene(std::string scene_json) = 0;  ///< parsed here first: a bad scene fails at once
+
+  /// A hand's pose from another tracker (a VR controller): `pose` empty releases the hand to its place
+  /// (SolverCommand::SetHandPose, docs/body.md "Hands without arms"). Unlike the commands above it does not wait:
+  /// it is checked here (InvalidArgument: not the left or right hand, not finite), kept, and applied and recorded
+  /// before the next frame; a newer pose for the same hand set before that frame replaces it, so a tracker may
+  /// call it at its own rate. Fails when the session is not running.
+  virtual Status setHandPose(body::Side side, std::optional<body::HandPose> pose) = 0;
 
   /// Raw recording (docs/recording.md). Fails when one is running or the file cannot be created.
   virtual Status startRecording(const std::filesystem::path& path) = 0;

@@ -32,6 +32,14 @@ enum SegmentFlags : std::uint16_t {
   kSegmentMagDisturbed = 1u << 5,  ///< the orientation filter rejects the magnetometer right now
   kSegmentAtRest = 1u << 6,
   kSegmentHasEnd = 1u << 7,        ///< end_m is set (head top, toe tips, fingertips)
+  /// A hand whose joint is placed (its arm is not tracked: a configured place or a tracker pose), not at the end
+  /// of its forearm.
+  kSegmentPlaced = 1u << 8,
+  kSegmentTracked = 1u << 9,       ///< a hand that follows a tracker pose (SetHandPose)
+  /// The node's sensor has no data right now (a dropout, lost frames, a network cut): the segment is held at its
+  /// last rotation on its parent (SolverParams::gaps) ...
+  kSegmentStale = 1u << 10,
+  kSegmentLost = 1u << 11,         ///< ... and has had none for longer than gaps.lost_after_s (still held)
 };
 
 struct SegmentSnapshot {

@@ -29,6 +29,17 @@
 
 namespace imucap::runtime {
 
+/// Gaps in a fitted node's data: a dropout, lost frames, a network cut (docs/runtime.md, "Faults"). Without a
+/// sample the node's segment is held at its last rotation on its parent (flagged Stale, and Lost once the gap is
+/// longer than lost_after_s). When samples come back after more than reacquire_after_s, the node's filter
+/// reacquires its inclination and heading at once (fusion::OrientationFilter::reacquire), and the segment turns from
+/// where it was held to the sensor's pose over return_blend_s, so the pose does not jump.
+struct DataGapParams {
+  double reacquire_after_s = 0.1;
+  double return_blend_s = 0.25;
+  double lost_after_s = 1.0;
+};
+
 struct SolverParams {
   double sample_rate_hz = 200.0;            ///< the suit's rate (Hello); sets the filters' rate
   std::uint8_t mag_rate_hz = 100;
@@ -42,7 +53,11 @@ struct SolverParams {
   double gyro_calibration_s = 3.0;          ///< Gyro step: how long to hold still
   double mag_calibration_s = 20.0;          ///< Mag step: how long to collect the field
   double pose_calibration_s = 3.0;          ///< TPose/NPose step: how long to hold the pose
-  body::UndrivenParams undriven;            ///< the rule for segments without a sensor (or data this frame)
+  body::UndrivenParams undriven;            ///< the rule for segments without a sensor
+  DataGapParams gaps;                       ///< segments whose sensor has no data for a while
+  /// Where a glove goes when no sensor of its arm (shoulder, upper arm, forearm) has delivered data: gloves only,
+  /// one glove (docs/body.md "Hands without arms"); a tracker pose (SetHandPose) takes precedence.
+  body::HandPlacementParams hand_placement;
   fusion::GyroBiasParams gyro_bias;         ///< Gyro step: rest detection (sample_rate_hz is overwritten)
   fusion::MagFitParams mag_fit;             ///< Mag step: the ellipsoid fit's limits
   /// Mag step: also fit each gyroscope's sensitivity matrix (scale and cross-axis) against the calibrated field
@@ -61,6 +76,9 @@ struct SolverCommand {
     Calibrate, CancelCalibration, LoadScene, SetCalibration, ResetAlignment,
     SetAlignment,  ///< restores an alignment found earlier (the session uses it when a recording starts)
     SetFilterState,  ///< restores orientation filter and floor contact states (likewise)
+    /// A hand's pose from another tracker (a VR controller): its wrist, and its orientation when given, replace
+    /// the placement of a hand whose arm is not tracked; without a pose the hand returns to its place.
+    SetHandPose,
   };
   Kind kind = Kind::Calibrate;
   CalibrationStep step = CalibrationStep::Gyro;  ///< Calibrate
@@ -71,7 +89,12 @@ struct SolverCommand {
   /// SetFilterState: per node (logical index), its filter's whole state; and the floor contact's.
   std::vector<std::pair<std::size_t, fusion::OrientationFilterState>> filter_states;
   std::optional<body::FloorContactState> floor_state;
+  body::Side side = body::Side::Left;            ///< SetHandPose: Left or Right ...
+  std::optional<body::HandPose> hand_pose;       ///< ... and the tracker's pose; empty: released
 };
+
+/// Checks a tracker's hand pose: finite numbers, the wrist within 1 km of the origin. Errors: InvalidArgument.
+Status validateHandPose(const body::HandPose& pose);
 
 /// What a finished calibration step produced, for storing on the suit (per hardware channel).
 struct CalibrationUpdate {
@@ -109,6 +132,8 @@ class Solver {
   /// The orientation filter state of a node (logical index); nullptr before the node's first sample.
   virtual const fusion::OrientationFilterState* filterState(std::size_t node) const = 0;
   virtual const body::FloorContactState& floorState() const = 0;
+  /// The tracker pose of a hand (0 left, 1 right) set by SetHandPose; empty when none is set.
+  virtual const std::optional<body::HandPose>& handPose(std::size_t hand) const = 0;
   /// The scene in use, as it was loaded ("" none).
   virtual const std::string& sceneJson() const = 0;
 };

@@ -44,10 +44,21 @@ std::string toString(const HostPort& host_port);
 
 // ---- Conversion --------------------------------------------------------------------------------------------------
 
+/// What happens to bones whose segment no sensor drives (partial suits; docs/vmc.md "Partial suits"). VMC has no
+/// way to mark a bone as inferred, so the choice is whether to send it.
+enum class VmcUndriven : std::uint8_t {
+  Send,  ///< every bone, the undriven ones in the pose of the undriven rule (docs/body.md)
+  Omit,  ///< no message for an undriven bone: the receiver keeps its own pose for it
+};
+
+/// "send" or "omit" (the command line's --vmc-undriven); InvalidArgument names the allowed values.
+Result<VmcUndriven> parseVmcUndriven(std::string_view text);
+
 struct VmcFrameParams {
   /// The world heading (radians counter-clockwise from east) that becomes Unity's +Z (the avatar's forward when
   /// its rotation is identity). Default pi/2: a performer facing north faces +Z; east is +X.
   double forward_heading_rad = 0.5 * kPi;
+  VmcUndriven undriven = VmcUndriven::Send;
 };
 
 /// A world point (ENU, metres) in Unity world coordinates: p_unity = M Rz(-heading) p_world (docs/vmc.md).
@@ -68,6 +79,8 @@ struct VmcBone {
   std::string_view name;           ///< Unity HumanBodyBones name
   Vec3 position = Vec3::Zero();    ///< local position in the parent bone's frame, Unity axes, metres
   Quat rotation;                   ///< local rotation relative to the parent bone, Unity (w, x, y, z)
+  /// Its segment's sensor drives it (or a tracker pose, for a hand); else it holds the undriven rule's pose.
+  bool driven = true;
 };
 
 /// What one frame tells a marionette.
@@ -80,6 +93,7 @@ struct VmcFrame {
   Vec3 root_position = Vec3::Zero();   ///< /VMC/Ext/Root/Pos "root": the world origin ...
   Quat root_rotation;                  ///< ... unrotated
   std::array<VmcBone, kVmcBoneCount> bones{};
+  bool omit_undriven = false;          ///< encode no message for a bone that is not driven (VmcUndriven::Omit)
 };
 
 /// Fills `out` from a snapshot (loaded = 1, or 0 and no bones when snapshot.frame_index is 0). Allocation-free.
@@ -91,8 +105,9 @@ inline constexpr std::size_t kVmcMinDatagramBytes = 256;
 inline constexpr std::size_t kVmcMaxDatagramBytes = 65507;  ///< the largest UDP payload over IPv4
 
 /// OSC 1.0: the frame's messages (/VMC/Ext/OK iiii, /VMC/Ext/T f, and when loaded /VMC/Ext/Root/Pos and one
-/// /VMC/Ext/Bone/Pos sfffffff per bone) packed in order into OSC bundles with the timetag "immediately", each
-/// bundle no longer than `max_datagram_bytes` (clamped to kVmcMinDatagramBytes..kVmcMaxDatagramBytes).
+/// /VMC/Ext/Bone/Pos sfffffff per bone, without the undriven ones when frame.omit_undriven) packed in order into
+/// OSC bundles with the timetag "immediately", each bundle no longer than `max_datagram_bytes` (clamped to
+/// kVmcMinDatagramBytes..kVmcMaxDatagramBytes).
 /// `datagrams` is resized to the bundle count; its buffers are reused, so a steady stream allocates nothing.
 void encodeVmcFrame(const VmcFrame& frame, std::size_t max_datagram_bytes,
                     std::vector<std::vector<std::uint8_t>>& datagrams);
@@ -141,9 +156,9 @@ class VmcSender {
   virtual std::string local() const = 0;
 };
 
-/// For the command line's `--vmc HOST:PORT`: parses the text (port 39539 when omitted), creates a sender with the
-/// default parameters otherwise and starts it. Errors as parseHostPort() and VmcSender::create().
+/// For the command line's `--vmc HOST:PORT`: parses the text (port 39539 when omitted), creates a sender with
+/// `params` (their target replaced by the text's) and starts it. Errors as parseHostPort() and VmcSender::create().
 Result<std::unique_ptr<VmcSender>> startVmcSender(std::string_view host_port, std::shared_ptr<SnapshotChannel> channel,
-                                                  const Clock& clock, Logger logger);
+                                                  const Clock& clock, Logger logger, VmcParams params = {});
 
 }  // namespace imucap::runtime
