@@ -472,14 +472,29 @@ TEST_F(LiveSession, AFiveSecondNetworkCutIsShownAndRecoveredWithoutAJump) {
   ASSERT_TRUE(channel);
   ASSERT_TRUE(takeUntil(*channel, [](const Snapshot& s) { return s.t_s > 2.5; }, 10s));
   const Snapshot before = channel->front();
+  // A real-time test: the simulated suit must keep its schedule (a sanitizer build at -O0 generates the body motion
+  // at a small fraction of 200 Hz, its device time jumping over the instants it missed).
+  const double due = before.t_s * 200.0;
+  if (static_cast<double>(before.frame_index) < 0.5 * due) {
+    GTEST_SKIP() << "the simulated suit kept only " << before.frame_index << " of " << due
+                 << " frames on time in this build; the fault test needs it in real time";
+  }
   for (const SegmentSnapshot& seg : before.segments) ASSERT_TRUE(seg.flags & kSegmentDriven);
   const auto all = [](const Snapshot& s, std::uint16_t flag) {
     return std::all_of(s.segments.begin(), s.segments.end(), [flag](const SegmentSnapshot& g) {
       return (g.flags & flag) != 0 && (g.flags & (kSegmentDriven | kSegmentPresent)) == 0;
     });
   };
+  const auto describe = [&] {
+    const Snapshot& s = channel->front();
+    const SessionStats st = session_->stats();
+    return "newest: frame " + std::to_string(s.frame_index) + ", t " + std::to_string(s.t_s) + " s, phase " +
+           std::to_string(static_cast<int>(s.hardware.phase)) + ", pelvis flags " +
+           std::to_string(s.segments[0].flags) + "; received " + std::to_string(st.frames_received) + ", solved " +
+           std::to_string(st.frames_solved) + ", suit cuts " + std::to_string(suit_->counters().cuts);
+  };
   ASSERT_TRUE(takeUntil(*channel, [&](const Snapshot& s) { return all(s, kSegmentStale); }, 10s))
-      << "no snapshot showed the nodes stale";
+      << "no snapshot showed the nodes stale; " << describe();
   const std::uint64_t frame_in_cut = channel->front().frame_index;
   ASSERT_TRUE(takeUntil(*channel, [&](const Snapshot& s) {
     return all(s, kSegmentLost) && s.hardware.phase == LinkPhase::Reconnecting;
