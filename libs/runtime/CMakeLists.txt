@@ -41,8 +41,14 @@ imucap_add_library(runtime
 # The solver and the session (the simulated suit drives them; only tests link imucap::sim).
 imucap_add_test(runtime_solver_tests
   SOURCES tests/snapshot_channel_test.cpp tests/subscribers_test.cpp tests/solver_test.cpp
-    tests/hand_placement_test.cpp tests/data_gap_test.cpp
+    tests/hand_placement_test.cpp
   DEPS imucap::runtime imucap::sim LABELS runtime)
+# Gaps in the data against a solver that saw none: two solvers through the whole calibration routine per test, so
+# optimised builds only (six minutes each under the sanitizers, whose checks the solver's own tests give the same
+# paths).
+if(NOT IMUCAP_SANITIZE)
+  imucap_add_test(runtime_gap_tests SOURCES tests/data_gap_test.cpp DEPS imucap::runtime imucap::sim LABELS runtime)
+endif()
 if(TARGET runtime_solver_tests)
   target_include_directories(runtime_solver_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)  # the consumer slots
 endif()
