@@ -51,29 +51,46 @@ void OrientationFilter::update(const ImuSample& s) {
   sampleStep(s.gyr_rad_s, s.acc_m_s2, s.has_mag ? &s.mag_uT : nullptr);
 }
 
+void OrientationFilter::update(const ImuSample& s, double periods) {
+  sampleStep(s.gyr_rad_s, s.acc_m_s2, s.has_mag ? &s.mag_uT : nullptr, std::max(periods, 1.0));
+}
+
 void OrientationFilter::update6D(const Vec3& gyr_rad_s, const Vec3& acc_m_s2) {
   sampleStep(gyr_rad_s, acc_m_s2, nullptr);
 }
 
-void OrientationFilter::sampleStep(const Vec3& gyr, const Vec3& acc, const Vec3* mag) {
+void OrientationFilter::sampleStep(const Vec3& gyr, const Vec3& acc, const Vec3* mag, double periods) {
   auto& st = state_;
   const bool first = st.samples == 0;
+  const double dt_s = coeffs_.dt_s * periods;
   if (!first) {
     // Strapdown integration of the bias-corrected rate (the first sample only initialises).
     const Vec3 w = gyr - st.bias_rad_s;
     // The product of unit quaternions stays unit to ~1e-16 per step; it is renormalised at each correction step,
     // which keeps the per-sample dependency chain short.
-    st.q_gyr = mul(st.q_gyr, detail::expRot(w * coeffs_.dt_s));
+    if (periods <= 1.0) {
+      st.q_gyr = mul(st.q_gyr, detail::expRot(w * coeffs_.dt_s));
+    } else {
+      // Samples lost before this one: each missing instant's rate on the line from the last rate to this one.
+      const Vec3 w_last = st.gyr_last - st.bias_rad_s;
+      const auto n = static_cast<int>(std::lround(periods));
+      for (int k = 1; k <= n; ++k) {
+        const double f = static_cast<double>(k) / static_cast<double>(n);
+        st.q_gyr = mul(st.q_gyr, detail::expRot((w_last + f * (w - w_last)) * coeffs_.dt_s));
+      }
+      st.q_gyr = renormalise(st.q_gyr);
+    }
   }
+  st.gyr_last = gyr;
   st.acc_sum_I += rotate(st.q_gyr, acc);
   ++st.acc_count;
-  restStep(gyr, acc);
+  restStep(gyr, acc, dt_s);
   ++st.samples;
   if (first || st.acc_count >= coeffs_.decimation) correctionStep();
   st.q_world_sensor = mul(st.q_world_I, st.q_gyr);
   // Field samples may come at a lower rate than the others (has_mag): their timing is measured, not assumed.
-  st.mag_since_match_s += coeffs_.dt_s;
-  st.mag_since_step_s += coeffs_.dt_s;
+  st.mag_since_match_s += dt_s;
+  st.mag_since_step_s += dt_s;
   if (mag != nullptr) {
     if (st.mag_initialised) magMatch(*mag, st.mag_since_match_s);
     st.mag_since_match_s = 0.0;
@@ -106,7 +123,7 @@ void OrientationFilter::magMatch(const Vec3& mag, double interval_s) {
   }
 }
 
-void OrientationFilter::restStep(const Vec3& gyr, const Vec3& acc) {
+void OrientationFilter::restStep(const Vec3& gyr, const Vec3& acc, double dt_s) {
   auto& st = state_;
   const auto& c = coeffs_;
   if (st.samples == 0) {
@@ -120,7 +137,7 @@ void OrientationFilter::restStep(const Vec3& gyr, const Vec3& acc) {
                      st.rest_gyr_lp.squaredNorm() < c.rest_gyr_th2 &&
                      (acc - st.rest_acc_lp).squaredNorm() < c.rest_acc_th2;
   if (still) {
-    st.rest_time_s += c.dt_s;
+    st.rest_time_s += dt_s;
     st.rest = st.rest_time_s >= params_.rest_min_time_s;
   } else {
     st.rest_time_s = 0.0;

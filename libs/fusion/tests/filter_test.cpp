@@ -196,6 +196,36 @@ TEST(MainFilter, ReacquiresAtOnceAfterAGapInWhichTheSensorTurned) {
   EXPECT_LT(run(true, 10.0), 2.0) << "and held afterwards";
 }
 
+TEST(MainFilter, SamplesLostOnTheWayCostNoTurn) {
+  // A sensor turning about the vertical at 60 deg/s for 10 s, with two samples in five lost on the way (the ones
+  // that arrive say how many sample periods passed): the gyroscope's turn is kept whole, so the heading (6-axis
+  // here, nothing to correct it) is where it would be with every sample.
+  Scenario sc = still();
+  sc.q_start = Quat::identity();
+  sc.duration_s = 12.0;
+  sc.omega_sensor = [](double t) -> Vec3 { return t > 1.0 && t < 11.0 ? Vec3(0.0, 0.0, degToRad(60.0)) : Vec3::Zero(); };
+  Recording rec = testing::simulate(sc);
+  for (auto& s : rec.samples) s.has_mag = false;
+  const auto run = [&](bool with_periods) {
+    OrientationFilterParams p;
+    p.sample_rate_hz = sc.rate_hz;
+    OrientationFilter f(p);
+    std::size_t last = 0;
+    for (std::size_t i = 0; i < rec.samples.size(); ++i) {
+      if (i % 5 == 1 || i % 5 == 3) continue;  // lost
+      if (with_periods) {
+        f.update(rec.samples[i], static_cast<double>(i - last));
+      } else {
+        f.update(rec.samples[i]);
+      }
+      last = i;
+    }
+    return radToDeg(orientationError(f.orientation(), rec.truth[last]).heading_rad);
+  };
+  EXPECT_GT(run(false), 100.0) << "integrating one period per sample that came loses 2/5 of the 600 deg turn";
+  EXPECT_LT(run(true), 1.0);
+}
+
 TEST(MainFilter, RejectsStrongAcceleration) {
   Scenario sc = still();
   sc.duration_s = 60.0;

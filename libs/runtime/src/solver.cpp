@@ -195,13 +195,23 @@ void SolverImpl::solveSensors(const protocol::DataFrame& frame, Snapshot& out) {
     const bool mag_usable = params_.use_uncalibrated_mag ||
                             (calibration_[c].flags & fusion::SensorCalibration::kMagSoftHardIron) != 0;
     fusion::OrientationFilter& filter = filters_[node];
-    if (filter_started_[node] && t_s_ - last_sample_t_[node] > params_.gaps.reacquire_after_s) {
-      // Back after a gap: the sensor may have turned any amount meanwhile.
-      filter.reacquire(cal.acc_m_s2);
-      return_t_[node] = t_s_;
+    // Sample periods since this sensor's last sample: more than one when samples were lost on the way or the suit
+    // skipped sampling instants (its device time says so).
+    double periods = 1.0;
+    if (filter_started_[node]) {
+      const double since_s = t_s_ - last_sample_t_[node];
+      if (since_s > params_.gaps.reacquire_after_s) {
+        // Back after a gap: the sensor may have turned any amount meanwhile.
+        filter.reacquire(cal.acc_m_s2);
+        return_t_[node] = t_s_;
+      } else {
+        // A short gap: the rate is held over the missing instants (a turn the filter did not integrate would
+        // only be corrected at the pace of its time constants).
+        periods = std::round(since_s * params_.sample_rate_hz);
+      }
     }
     last_sample_t_[node] = t_s_;
-    filter.update(cal);
+    filter.update(cal, periods);
     filter_started_[node] = true;
     const Quat q_world_sensor = filter.orientation();
     driven_[node] = q_world_sensor * mountingOf(node).inverse();

@@ -285,6 +285,7 @@ void fields(P& p, V&& v) {
     v("acc_s1", p.acc_s1);
     v("acc_s2", p.acc_s2);
     v("bias_rad_s", p.bias_rad_s);
+    v("gyr_last", p.gyr_last);
     v("rest_gyr_lp", p.rest_gyr_lp);
     v("rest_acc_lp", p.rest_acc_lp);
     v("rest_time_s", p.rest_time_s);

@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <array>
+#include <random>
 
 namespace imucap::runtime {
 namespace {
@@ -197,6 +198,53 @@ TEST(DataGaps, AfterANetworkCutAndAClockRestartEverySegmentIsBackWithinSeconds) 
   EXPECT_LT(largest_late_deg, 6.0) << "from 4 s after the cut on, including across the clock restart";
   EXPECT_LT(late_sum_deg / static_cast<double>(std::max<std::size_t>(late_count, 1)), 2.0)
       << "mean over every segment from 4 s after the cut on";
+}
+
+TEST(DataGaps, FramesLostOnTheWayCostNoTurn) {
+  // One frame in five lost at random, and now and then eight in a row (80 ms and more with its neighbours, still
+  // short of a gap, gaps.reacquire_after_s), while the performer reaches, grasps and carries: each frame that
+  // arrives says by its device time how many sample periods passed, the filters bridge them (the rate on the line
+  // between the rates either side), and every segment stays near the pose of the solver that got every frame.
+  SimFrames frames(bodyMotion("builtin:demo"), kRate);
+  auto reference = makeSolver();
+  auto lossy = makeSolver();
+  ASSERT_TRUE(reference && lossy);
+  Snapshot ref;
+  Snapshot out;
+  const double t0 = calibrateBoth(frames, *reference, *lossy);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::array<double, kNodeCount> worst_deg{};
+  double sum_deg = 0.0;
+  std::size_t count = 0;
+  std::size_t lost = 0;
+  int burst_left = 0;
+  while (frames.t_s() < t0 + 15.0) {
+    const protocol::DataFrame& frame = frames.next();
+    reference->solve(frame, ref);
+    if (burst_left == 0 && u(rng) < 0.01) burst_left = 8;
+    const bool drop = burst_left > 0 || u(rng) < 0.2;
+    if (burst_left > 0) --burst_left;
+    if (drop) {
+      ++lost;
+      continue;
+    }
+    lossy->solve(frame, out);
+    for (std::size_t n = 0; n < kNodeCount; ++n) {
+      const double e = deg(out.segments[n].q_world_segment, ref.segments[n].q_world_segment);
+      worst_deg[n] = std::max(worst_deg[n], e);
+      sum_deg += e;
+      ++count;
+    }
+  }
+  ASSERT_GT(lost, 0.2 * 15.0 * kRate);
+  for (std::size_t n = 0; n < kNodeCount; ++n) {
+    EXPECT_TRUE(out.segments[n].flags & kSegmentDriven) << body::nodeName(body::nodeAt(n));
+    // Without the bridging (one sample period integrated per frame that came, and a reacquisition after each
+    // burst): up to 57 deg.
+    EXPECT_LT(worst_deg[n], 8.0) << body::nodeName(body::nodeAt(n));
+  }
+  EXPECT_LT(sum_deg / static_cast<double>(count), 1.0) << "mean over every segment and frame";
 }
 
 }  // namespace

@@ -491,7 +491,8 @@ TEST_F(LiveSession, AFiveSecondNetworkCutIsShownAndRecoveredWithoutAJump) {
     return "newest: frame " + std::to_string(s.frame_index) + ", t " + std::to_string(s.t_s) + " s, phase " +
            std::to_string(static_cast<int>(s.hardware.phase)) + ", pelvis flags " +
            std::to_string(s.segments[0].flags) + "; received " + std::to_string(st.frames_received) + ", solved " +
-           std::to_string(st.frames_solved) + ", suit cuts " + std::to_string(suit_->counters().cuts);
+           std::to_string(st.frames_solved) + ", suit cuts " + std::to_string(suit_->counters().cuts) +
+           ", suit timing slips " + std::to_string(suit_->counters().timing_slips);
   };
   ASSERT_TRUE(takeUntil(*channel, [&](const Snapshot& s) { return all(s, kSegmentStale); }, 10s))
       << "no snapshot showed the nodes stale; " << describe();
@@ -521,7 +522,9 @@ TEST_F(LiveSession, AFiveSecondNetworkCutIsShownAndRecoveredWithoutAJump) {
     const double solved = last_held.segments[n].q_world_segment.angleTo(after.segments[n].q_world_segment);
     const double truth = truth_before.q_world_segment[n].angleTo(truth_after.q_world_segment[n]);
     const bool finger = body::fingerOf(body::nodeAt(n)).has_value();
-    EXPECT_LT(radToDeg(std::abs(solved - truth)), finger ? 12.0 : 6.0) << body::nodeName(body::nodeAt(n));
+    EXPECT_LT(radToDeg(std::abs(solved - truth)), finger ? 12.0 : 6.0)
+        << body::nodeName(body::nodeAt(n)) << "; the simulated suit fell behind its schedule "
+        << suit_->counters().timing_slips << " time(s)";
   }
   EXPECT_EQ(session_->stats().frames_dropped, 0u);
 }

@@ -120,6 +120,7 @@ struct OrientationFilterState {
   Vec3 acc_s1 = Vec3::Zero();     ///< biquad delay elements
   Vec3 acc_s2 = Vec3::Zero();
   Vec3 bias_rad_s = Vec3::Zero();
+  Vec3 gyr_last = Vec3::Zero();   ///< the last sample's rate (bias included): one side of a bridged gap
   // rest detection
   Vec3 rest_gyr_lp = Vec3::Zero();
   Vec3 rest_acc_lp = Vec3::Zero();
@@ -159,6 +160,11 @@ class OrientationFilter {
 
   /// 9-axis update (a sample without has_mag is a 6-axis update).
   void update(const ImuSample& s);
+  /// The same for a sample that comes `periods` sample periods after the one before (> 1 when the samples between
+  /// were lost on the way, or never taken): the missing instants' rates are taken on the straight line between the
+  /// rates either side of the gap, so a short gap loses almost none of the turn (a steady or steadily changing turn
+  /// none). periods <= 1 is a plain update().
+  void update(const ImuSample& s, double periods);
   /// 6-axis update: gyroscope and accelerometer only.
   void update6D(const Vec3& gyr_rad_s, const Vec3& acc_m_s2);
 
@@ -185,8 +191,8 @@ class OrientationFilter {
   void reacquire(const Vec3& acc_m_s2);
 
  private:
-  void sampleStep(const Vec3& gyr, const Vec3& acc, const Vec3* mag);
-  void restStep(const Vec3& gyr, const Vec3& acc);
+  void sampleStep(const Vec3& gyr, const Vec3& acc, const Vec3* mag, double periods = 1.0);
+  void restStep(const Vec3& gyr, const Vec3& acc, double dt_s);
   void correctionStep();
   void accCorrection(const Vec3& acc_mean_I);
   /// True when it turned the heading at once (the first field sample, or a reacquired heading).

@@ -31,11 +31,13 @@ namespace imucap::runtime {
 
 /// Gaps in a fitted node's data: a dropout, lost frames, a network cut (docs/runtime.md, "Faults"). Without a
 /// sample the node's segment is held at its last rotation on its parent (flagged Stale, and Lost once the gap is
-/// longer than lost_after_s). When samples come back after more than reacquire_after_s, the node's filter
+/// longer than lost_after_s). A sample after a shorter gap is bridged: the filter integrates every missing sample
+/// period (OrientationFilter::update(sample, periods)), and the segment goes on from the bridged pose. When samples
+/// come back after more than reacquire_after_s, the node's filter
 /// reacquires its inclination and heading at once (fusion::OrientationFilter::reacquire), and the segment turns from
 /// where it was held to the sensor's pose over return_blend_s, so the pose does not jump.
 struct DataGapParams {
-  double reacquire_after_s = 0.1;
+  double reacquire_after_s = 0.25;
   double return_blend_s = 0.25;
   double lost_after_s = 1.0;
 };
