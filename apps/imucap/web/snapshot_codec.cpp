@@ -158,9 +158,9 @@ std::optional<body::NodeId> boneChild(body::NodeId node) {
     case body::SegmentKind::Phalanx:
       if (*body::phalanxOf(node) == 2) return std::nullopt;
       return body::nodeAt(body::index(node) + 1);
+    case body::SegmentKind::Forearm: return body::handOf(body::sideOf(node));
     case body::SegmentKind::Shoulder:
     case body::SegmentKind::UpperArm:
-    case body::SegmentKind::Forearm:
     case body::SegmentKind::Thigh:
     case body::SegmentKind::Shank: return body::nodeAt(body::index(node) + 1);
   }

@@ -157,6 +157,27 @@ TEST(SnapshotCodec, DescriptionHasTheSkeletonSceneAndLabels) {
   EXPECT_TRUE(d["commands"]["export_bvh"]);
 }
 
+TEST(SnapshotCodec, EachDrawnBoneEndsAtAChildsJointOrAtTheSegmentsEnd) {
+  // The viewer draws each limb along bone_m: it must lead to where the next segment starts (a forearm to its own
+  // wrist, not to whatever node comes next in the numbering), or to the segment's free end.
+  const auto d = nlohmann::json::parse(describe(DescriptionInput{}));
+  const auto& nodes = d["nodes"];
+  for (const auto& node : nodes) {
+    const auto bone = node["bone_m"].get<std::vector<double>>();
+    bool ends_somewhere = node.contains("end_offset_m") && node["end_offset_m"].get<std::vector<double>>() == bone;
+    for (const auto& other : nodes) {
+      if (other["parent"] == node["index"] && other["joint_offset_m"].get<std::vector<double>>() == bone) {
+        ends_somewhere = true;
+      }
+    }
+    EXPECT_TRUE(ends_somewhere || node["kind"] == "pelvis") << node["name"] << "'s bone leads nowhere";
+  }
+  EXPECT_NEAR(nodes[8]["length_m"].get<double>(), DescriptionInput{}.profile.forearm_length_m, 1e-9)
+      << "right forearm";
+  EXPECT_NEAR(nodes[5]["length_m"].get<double>(), DescriptionInput{}.profile.forearm_length_m, 1e-9)
+      << "left forearm";
+}
+
 TEST(SnapshotCodec, CalibrationStepNames) {
   runtime::CalibrationStep step{};
   for (const char* name : {"gyro", "mag", "tpose", "npose"}) {
