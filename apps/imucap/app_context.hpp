@@ -41,6 +41,10 @@ inline constexpr int kExitFailure = 1;
 inline constexpr int kExitUsage = 2;
 
 // One registration function per command family; each adds its subcommands to `app`.
+/// Checks a --config value: a suit configuration name or a node list (body::parseSuitConfiguration), naming the
+/// valid entries when it is not one (sim, demo).
+CLI::Validator suitConfigurationValidator();
+
 void addSimCommand(CLI::App& app, AppContext& ctx);
 void addLinkCommands(CLI::App& app, AppContext& ctx);  // discover, run
 void addDemoCommand(CLI::App& app, AppContext& ctx);

@@ -5,7 +5,10 @@
 #include "app_context.hpp"
 #include "web/demo_scene.hpp"
 #include "web/live_server.hpp"
+#include "web/performer_clock.hpp"
 
+#include "imucap/body/configuration.hpp"
+#include "imucap/body/sensor_map.hpp"
 #include "imucap/runtime/session.hpp"
 #include "imucap/runtime/vmc.hpp"
 #include "imucap/sim/body_motion.hpp"
@@ -19,7 +22,6 @@
 
 #include <nlohmann/json.hpp>
 
-#include <atomic>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -40,8 +42,10 @@ struct DemoOptions {
   unsigned rate_hz = 200;
   std::string motion = "builtin:demo";
   std::string calibration = "auto";
+  std::string config = "full";  ///< the suit configuration: a name or a node list (body/configuration.hpp)
   std::string web_dir;
   std::string vmc;  ///< VMC receiver HOST:PORT ("" none)
+  std::string vmc_undriven = "send";  ///< send | omit: bones whose segment no sensor drives
   std::vector<std::string> allow_origins;  ///< more names/origins the viewer may be reached by
 };
 
@@ -61,29 +65,6 @@ Result<std::uint16_t> freeLoopbackPort() {
   if (!bound) return makeError(ErrorCode::Io, std::string("cannot bind a loopback UDP port: ") + std::strerror(err));
   return static_cast<std::uint16_t>(ntohs(addr.sin_port));
 }
-
-/// The performance held at its first instant until start(): the routine then begins once the host streams, so
-/// the host's calibration steps fall where the routine expects them however long the connection took.
-class StartOnCue final : public sim::MotionSource {
- public:
-  explicit StartOnCue(std::shared_ptr<const sim::BodyMotion> motion) : motion_(std::move(motion)) {}
-  /// Motion time 0 is device time `device_s`.
-  void start(double device_s) { start_s_.store(device_s); }
-  bool started() const { return std::isfinite(start_s_.load()); }
-  double motionTime(double device_s) const { return std::max(device_s - start_s_.load(), kHold_s); }
-
-  sim::SensorKinematics kinematics(std::size_t channel, double t_s) const override {
-    return motion_->kinematics(channel, motionTime(t_s));
-  }
-  void sampleAll(double t_s, std::span<sim::SensorKinematics> out) const override {
-    motion_->sampleAll(motionTime(t_s), out);
-  }
-
- private:
-  static constexpr double kHold_s = 0.01;  // inside the first still pose, clear of t = 0's differences
-  std::shared_ptr<const sim::BodyMotion> motion_;
-  std::atomic<double> start_s_{std::numeric_limits<double>::infinity()};
-};
 
 /// The demo scene with the cup where the performer's right hand closes on it and the table under the cup's path.
 Result<std::string> placeScene(const sim::BodyMotion& motion, double actions_start_s) {
@@ -116,28 +97,41 @@ Result<std::string> placeScene(const sim::BodyMotion& motion, double actions_sta
 }
 
 /// Runs the host's calibration at the routine's moments and resets the scene when the actions loop.
+///
+/// Each step starts when the routine reaches its moment (sim::CalibrationSchedule), and only once the step before
+/// has ended (kSettle_s after it, the schedule's own spacing). A step in a still pose holds the performer at the end
+/// of that pose until the step has ended (the gyro step in the first T-pose, the T-pose step in the second): the
+/// routine's timing then does not depend on how quickly the commands reach the session, and a step that was started
+/// again (a recording started during it, a button of the viewer) or that had to wait for the step before still gets
+/// its still pose. Such a step that fails is tried again (kMaxRetries) while the performer holds the pose.
 class DemoDirector {
  public:
-  DemoDirector(runtime::Session& session, web::SessionBackend& backend, StartOnCue& cue,
-               std::optional<sim::CalibrationSchedule> schedule, double actions_start_s, std::string scene,
-               bool loops)
-      : session_(session), backend_(backend), cue_(cue), schedule_(schedule), actions_start_s_(actions_start_s),
-        scene_(std::move(scene)), loops_(loops) {}
+  DemoDirector(runtime::Session& session, web::SessionBackend& backend, PerformerClock& clock,
+               const sim::CalibrationRoutineParams* routine, const sim::CalibrationSchedule* schedule,
+               double actions_start_s, std::string scene, bool loops)
+      : session_(session), backend_(backend), clock_(clock), actions_start_s_(actions_start_s),
+        scene_(std::move(scene)), loops_(loops) {
+    if (schedule != nullptr && routine != nullptr) {
+      // Held: just before each still pose ends (the performer is exactly still there).
+      plan_ = {Step{runtime::CalibrationStep::Gyro, schedule->gyro_start_s, routine->still_s - kHoldMargin_s,
+                    "gyroscope bias (T-pose, still)"},
+               Step{runtime::CalibrationStep::Mag, schedule->mag_start_s, kNoHold,
+                    "magnetometer (the performer turns)"},
+               Step{runtime::CalibrationStep::TPose, schedule->pose_start_s, routine->duration_s() - kHoldMargin_s,
+                    "T-pose alignment"}};
+    }
+  }
 
   void onSnapshot(const runtime::Snapshot& s) {
     if (s.frame_index == 0) return;
     const double device_s = static_cast<double>(s.device_time_us) * 1e-6;
-    if (!cue_.started()) {
-      cue_.start(device_s + 0.3);
+    if (!clock_.started()) {
+      clock_.start(device_s + 0.3);
       std::fprintf(stderr, "imucap demo: streaming; the performer starts the calibration routine\n");
       return;
     }
-    const double tau = cue_.motionTime(device_s);
-    if (schedule_) {
-      step(tau, schedule_->gyro_start_s, runtime::CalibrationStep::Gyro, "gyroscope bias (T-pose, still)");
-      step(tau, schedule_->mag_start_s, runtime::CalibrationStep::Mag, "magnetometer (the performer turns)");
-      step(tau, schedule_->pose_start_s, runtime::CalibrationStep::TPose, "T-pose alignment");
-    }
+    const double tau = clock_.motionTime(device_s);
+    if (next_ < plan_.size()) advance(s, tau, device_s);
     if (loops_ && tau >= actions_start_s_) {
       const auto loop = static_cast<int>((tau - actions_start_s_) / sim::DemoTimes::kLoop_s);
       if (loop > loop_) {
@@ -150,27 +144,111 @@ class DemoDirector {
   }
 
  private:
-  void step(double tau, double at_s, runtime::CalibrationStep which, const char* what) {
-    const auto i = static_cast<std::size_t>(which);
-    if (done_[i] || tau < at_s) return;
-    done_[i] = true;
-    if (Status st = session_.calibrate(which); !st) {
-      std::fprintf(stderr, "imucap demo: calibration of the %s did not start: %s\n", what,
-                   st.error().describe().c_str());
-    } else {
-      std::fprintf(stderr, "imucap demo: calibrating the %s\n", what);
+  static constexpr double kNoHold = -1.0;
+  static constexpr std::size_t kNobody = static_cast<std::size_t>(-1);
+  static constexpr double kHoldMargin_s = 0.25;  ///< a hold is this long before its still pose ends, seconds
+  /// A hold ends after this much device time whatever the step does (a step nobody ends), seconds.
+  static constexpr double kMaxHold_s = 60.0;
+  /// A step in a still pose that failed is tried again this often while the performer holds the pose.
+  static constexpr int kMaxRetries = 5;
+  /// A step starts at least this long (device time) after the one before ended: the schedule's own spacing.
+  static constexpr double kSettle_s = 1.5;
+
+  struct Step {
+    runtime::CalibrationStep step;
+    double at_s;        ///< motion time it starts at
+    double hold_at_s;   ///< motion time the performer waits at until it ended (kNoHold: none)
+    const char* what;
+  };
+
+  /// `tau`: the motion time of the host's newest solved frame; steps follow it (a step covers the frames the host
+  /// solves next). Holds follow the suit's own newest sample (the host may be seconds behind it).
+  void advance(const runtime::Snapshot& s, double tau, double device_s) {
+    if (hold_owner_ != kNobody && clock_.holding() && device_s - hold_since_s_ > kMaxHold_s) clock_.release();
+    // The performer waits in the still pose of a step that is due (or will be, when the step before outlasts its
+    // part: started again by a recording), until the host has run it.
+    const double tau_suit = clock_.motionTimeNow();
+    for (std::size_t i = next_; i < std::min(next_ + 2, plan_.size()); ++i) {
+      if (tau_suit >= plan_[i].at_s) hold(i, device_s);
     }
+    if (running_) {
+      const Step& step = plan_[next_];
+      const bool shows_it =
+          s.calibration.step == step.step && s.calibration.phase == runtime::CalibrationPhase::Running;
+      if (s.frame_index <= started_after_frame_ || shows_it) return;  // still running
+      running_ = false;
+      const bool failed = s.calibration.phase == runtime::CalibrationPhase::Failed;
+      if (failed && hold_owner_ == next_ && retries_ < kMaxRetries) {
+        // The performer holds the pose: as an operator would, try the step again while it does.
+        ++retries_;
+        std::fprintf(stderr, "imucap demo: the %s failed (%s); the performer holds the pose, trying again\n",
+                     step.what, s.calibration.message);
+      } else {
+        finish(next_, device_s);
+        if (next_ >= plan_.size()) return;
+      }
+    }
+    const Step& step = plan_[next_];
+    if (tau < step.at_s) return;
+    // As in the schedule, a step starts some time after the one before ended: the filters settle on the new
+    // calibration first (a T-pose begun at once measures them turning).
+    if (device_s < ended_device_s_ + kSettle_s) return;
+    const Status st = session_.calibrate(step.step);
+    if (!st && st.error().code == ErrorCode::Busy) {
+      // A step started from the viewer still runs: wait for it.
+      if (!waiting_) std::fprintf(stderr, "imucap demo: the %s waits for the running step\n", step.what);
+      waiting_ = true;
+      return;
+    }
+    waiting_ = false;
+    if (!st) {
+      std::fprintf(stderr, "imucap demo: calibration of the %s did not start: %s\n", step.what,
+                   st.error().describe().c_str());
+      finish(next_, device_s);
+      return;
+    }
+    std::fprintf(stderr, "imucap demo: calibrating the %s\n", step.what);
+    running_ = true;
+    // Snapshots of later frames than those solved now show the step (the session applied it before returning).
+    started_after_frame_ = session_.stats().frames_solved;
+  }
+
+  /// The performer stops at step i's hold instant when it gets there, until step i has ended.
+  void hold(std::size_t i, double device_s) {
+    if (plan_[i].hold_at_s == kNoHold || hold_owner_ != kNobody) return;
+    if (!clock_.holdAt(plan_[i].hold_at_s)) return;  // already past it (the step is very late)
+    hold_owner_ = i;
+    hold_since_s_ = device_s;
+  }
+
+  /// Step i has ended (or did not start): its hold ends, the next step is due.
+  void finish(std::size_t i, double device_s) {
+    ended_device_s_ = device_s;
+    if (hold_owner_ == i) {
+      clock_.release();
+      hold_owner_ = kNobody;
+    }
+    waiting_ = false;
+    retries_ = 0;
+    next_ = i + 1;
   }
 
   runtime::Session& session_;
   web::SessionBackend& backend_;
-  StartOnCue& cue_;
-  std::optional<sim::CalibrationSchedule> schedule_;
+  PerformerClock& clock_;
+  std::vector<Step> plan_;
+  std::size_t next_ = 0;          ///< the step in plan_ that is due or running
+  bool running_ = false;          ///< plan_[next_] was started
+  bool waiting_ = false;          ///< plan_[next_] is due but the step before still runs
+  std::size_t hold_owner_ = kNobody;  ///< the step whose hold is set
+  int retries_ = 0;                   ///< of plan_[next_]
+  std::uint64_t started_after_frame_ = 0;
+  double hold_since_s_ = 0.0;     ///< device time the hold was set
+  double ended_device_s_ = -std::numeric_limits<double>::infinity();  ///< when the last step ended
   double actions_start_s_;
   std::string scene_;
   bool loops_;
   int loop_ = 0;
-  std::array<bool, 4> done_{};
 };
 
 int runDemo(AppContext& ctx, const DemoOptions& options) {
@@ -184,19 +262,17 @@ int runDemo(AppContext& ctx, const DemoOptions& options) {
     return kExitUsage;
   }
   auto shared_motion = std::make_shared<const sim::BodyMotion>(std::move(*motion));
-  auto cue = std::make_shared<StartOnCue>(shared_motion);
+  auto clock = std::make_shared<PerformerClock>(shared_motion, 1.0 / static_cast<double>(options.rate_hz));
 
   runtime::SessionParams params;
   const auto& routine = shared_motion->calibrationRoutine();
-  std::optional<sim::CalibrationSchedule> schedule;
+  sim::CalibrationSchedule schedule{};
+  bool scheduled = false;  // the demo calibrates the host during the routine
   double actions_start_s = 0.0;
   if (routine) {
     actions_start_s = routine->motionStart_s();
-    sim::CalibrationSchedule s;
-    if (sim::calibrationSchedule(*routine, params.solver.gyro_calibration_s, params.solver.mag_calibration_s,
-                                 params.solver.pose_calibration_s, s)) {
-      schedule = s;
-    }
+    scheduled = sim::calibrationSchedule(*routine, params.solver.gyro_calibration_s, params.solver.mag_calibration_s,
+                                         params.solver.pose_calibration_s, schedule);
   }
   const bool is_demo = options.motion == "builtin:demo";
   std::string scene;
@@ -208,8 +284,8 @@ int runDemo(AppContext& ctx, const DemoOptions& options) {
     }
     scene = std::move(*placed);
   }
-  if (options.calibration == "manual") schedule.reset();
-  if (options.calibration == "auto" && !schedule) {
+  if (options.calibration == "manual") scheduled = false;
+  if (options.calibration == "auto" && !scheduled) {
     std::fprintf(stderr, "imucap demo: the motion has no calibration routine; calibrate from the viewer\n");
   }
 
@@ -224,7 +300,15 @@ int runDemo(AppContext& ctx, const DemoOptions& options) {
   suit_params.discovery_port = *port;
   suit_params.announce_targets = {"127.0.0.1:" + std::to_string(*port)};
   suit_params.announce_interval_s = 0.25;
-  suit_params.motion_source = cue;
+  suit_params.motion_source = clock;
+  // Only the configuration's sensors are fitted (checked by the option's validator); the rest follow the undriven
+  // rule, and the viewer shows them so.
+  auto fitted = body::parseSuitConfiguration(options.config);
+  if (!fitted) {
+    std::fprintf(stderr, "imucap demo: --config: %s\n", fitted.error().describe().c_str());
+    return kExitUsage;
+  }
+  suit_params.fitted_mask = body::SensorMap::defaultMap().channelMask(*fitted);
   sim::SimulatedSuit suit(suit_params, ctx.logger("sim"));
   if (Status s = suit.start(); !s) {
     std::fprintf(stderr, "imucap demo: the simulated suit did not start: %s\n", s.error().describe().c_str());
@@ -253,10 +337,14 @@ int runDemo(AppContext& ctx, const DemoOptions& options) {
     std::fprintf(stderr, "imucap demo: %s\n", backend.error().describe().c_str());
     return kExitFailure;
   }
-  DemoDirector director(**session, **backend, *cue, schedule, actions_start_s, scene, is_demo);
+  DemoDirector director(**session, **backend, *clock, routine ? &*routine : nullptr, scheduled ? &schedule : nullptr,
+                        actions_start_s, scene, is_demo);
   std::unique_ptr<runtime::VmcSender> vmc;
   if (!options.vmc.empty()) {
-    auto sender = runtime::startVmcSender(options.vmc, (*session)->subscribe(), ctx.clock, ctx.logger("vmc"));
+    runtime::VmcParams vmc_params;
+    vmc_params.frame.undriven = runtime::parseVmcUndriven(options.vmc_undriven).valueOr(runtime::VmcUndriven::Send);
+    auto sender =
+        runtime::startVmcSender(options.vmc, (*session)->subscribe(), ctx.clock, ctx.logger("vmc"), vmc_params);
     if (!sender) {
       suit.stop();
       std::fprintf(stderr, "imucap demo: %s\n", sender.error().describe().c_str());
@@ -278,11 +366,20 @@ int runDemo(AppContext& ctx, const DemoOptions& options) {
     std::fprintf(stderr, "imucap demo: port %u is taken; using a free one\n", options.port);
     live.web.port = 0;
   }
-  std::fprintf(stderr, "imucap demo: simulated suit %s (%s) on 127.0.0.1:%u\n",
-               link::formatDeviceId(suit_params.device_id).c_str(), options.motion.c_str(), *port);
+  std::fprintf(stderr, "imucap demo: simulated suit %s (%s, configuration %s: %zu nodes) on 127.0.0.1:%u\n",
+               link::formatDeviceId(suit_params.device_id).c_str(), options.motion.c_str(), options.config.c_str(),
+               fitted->count(), *port);
   const int code = runLiveServer(ctx, **session, **backend, live);
   if (vmc) vmc->stop();
   suit.stop();
+  // A starved machine makes the simulated suit skip sampling instants (its device time jumps between two frames
+  // with consecutive sequence numbers); the performer waited through them (performer_clock.hpp).
+  if (const std::uint64_t slips = suit.counters().timing_slips; slips > 0) {
+    std::fprintf(stderr,
+                 "imucap demo: the simulated suit fell behind %llu time(s) and skipped sampling instants (%.2f s); "
+                 "the performer waited through them\n",
+                 static_cast<unsigned long long>(slips), clock->skipped_s());
+  }
   return code;
 }
 
@@ -306,9 +403,18 @@ void addDemoCommand(CLI::App& app, AppContext& ctx) {
   cmd->add_option("--calibration", o->calibration, "auto: calibrate during the routine; manual: from the viewer")
       ->check(CLI::IsMember({"auto", "manual"}))
       ->capture_default_str();
+  cmd->add_option("--config", o->config,
+                  "Suit configuration: full, upper, lower, hands, left-hand, right-hand, or a comma-separated list "
+                  "of node names (docs/body.md); only those sensors are fitted, the viewer shows the rest undriven")
+      ->capture_default_str()
+      ->check(suitConfigurationValidator());
   cmd->add_option("--web-dir", o->web_dir, "The built viewer (default: this build's web/dist)");
   cmd->add_option("--vmc", o->vmc,
                   "Also stream the pose to a VMC receiver at HOST:PORT (port 39539 when omitted; docs/vmc.md)");
+  cmd->add_option("--vmc-undriven", o->vmc_undriven,
+                  "VMC: 'send' every bone (default), or 'omit' the bones no sensor drives (partial suits)")
+      ->check(CLI::IsMember({"send", "omit"}))
+      ->capture_default_str();
   cmd->add_option("--allow-origin", o->allow_origins,
                   "Another name (NAME, NAME:PORT) or page origin (http://NAME:PORT) the viewer may be used from; "
                   "repeat for more (docs/security.md)")

@@ -375,6 +375,15 @@ int runSim(AppContext& ctx, const SimOptions& options) {
 
 }  // namespace
 
+CLI::Validator suitConfigurationValidator() {
+  return CLI::Validator(
+      [](std::string& text) {
+        auto nodes = body::parseSuitConfiguration(text);
+        return nodes ? std::string{} : nodes.error().message;
+      },
+      "NAME|NODES");
+}
+
 void addSimCommand(CLI::App& app, AppContext& ctx) {
   auto options = std::make_shared<SimOptions>();
   const sim::SuitParams defaults;
@@ -506,12 +515,7 @@ void addSimCommand(CLI::App& app, AppContext& ctx) {
                   "Suit configuration: full, upper, lower, hands, left-hand, right-hand, or a comma-separated list "
                   "of node names (docs/body.md); only those sensors are fitted (announce, status, frames)")
       ->capture_default_str()
-      ->check(CLI::Validator(
-          [](std::string& text) {
-            auto nodes = body::parseSuitConfiguration(text);
-            return nodes ? std::string{} : nodes.error().message;
-          },
-          "NAME|NODES"));
+      ->check(suitConfigurationValidator());
 
   cmd->callback([&ctx, options] { ctx.action = [&ctx, options] { return runSim(ctx, *options); }; });
 }

@@ -1,25 +1,35 @@
 // The avatar: one object per node of the 47-node skeleton, placed at its joint and turned by its segment
 // orientation every snapshot. The geometry of each segment is built in imucap's segment frame (x forward, y left,
 // z up in the T-pose) from the description's bone vectors, so the fingers, hands and feet follow their own
-// sensors. Each segment's colour shows its sensor's state; a hand part touching an object glows.
+// sensors. Each segment's colour shows its sensor's state; a hand part touching an object glows. A segment whose
+// node has no sensor fitted (a partial suit) follows the undriven rule of libs/body and is drawn grey and
+// translucent, so what the sensors measure stands apart from what the skeleton fills in.
 import * as THREE from 'three';
 import { RoundedBoxGeometry } from 'three/addons/geometries/RoundedBoxGeometry.js';
 import { mergeGeometries } from 'three/addons/utils/BufferGeometryUtils.js';
 import { positionFromEnu, quaternionFromEnu } from './frames.js';
-import { SegmentFlags } from './protocol.js';
+import { NODE_HEALTH_NOT_FITTED, SegmentFlags } from './protocol.js';
 
 export const STATUS_COLOURS = {
   ok: new THREE.Color('#d5dde7'),
   uncalibrated: new THREE.Color('#8d9db3'),
   disturbed: new THREE.Color('#f2a541'),
   missing: new THREE.Color('#e05260'),
+  undriven: new THREE.Color('#6d7683'),
 };
+/** How opaque an undriven segment is drawn (the others are opaque). */
+export const UNDRIVEN_OPACITY = 0.32;
 const PLAIN_COLOUR = new THREE.Color('#c9d2dc');
 const CONTACT_GLOW = new THREE.Color('#2fd18b');
 const UP = new THREE.Vector3(0, 1, 0);
 
-/** The state a segment's colour shows. */
-export function segmentStatus(flags, health) {
+/**
+ * The state a segment's colour shows. 'undriven': no sensor of this node is fitted (its health says "not fitted",
+ * or the sensor map gives it no channel), so its pose comes from the undriven rule. 'missing': a fitted sensor
+ * without data this frame, or a node health other than ok.
+ */
+export function segmentStatus(flags, health, channel = 0) {
+  if (!(flags & SegmentFlags.driven) && (health === NODE_HEALTH_NOT_FITTED || channel < 0)) return 'undriven';
   if (!(flags & SegmentFlags.present) || health !== 0) return 'missing';
   if (flags & SegmentFlags.magDisturbed) return 'disturbed';
   if (!(flags & SegmentFlags.gyroCalibrated) || !(flags & SegmentFlags.aligned)) return 'uncalibrated';
@@ -135,7 +145,7 @@ export class Avatar {
       const holder = new THREE.Group();
       holder.add(mesh);
       this.group.add(holder);
-      this.segments.push({ node, holder, material, status: 'uncalibrated' });
+      this.segments.push({ node, holder, material, status: 'uncalibrated', drawn: 'uncalibrated' });
     }
     // Which hand (0 left, 1 right) each node belongs to, for contact highlights.
     this.handOf = nodes.map((n) => (n.kind === 'hand' || n.kind === 'phalanx' ? (n.side === 'left' ? 0 : 1) : -1));
@@ -157,16 +167,32 @@ export class Avatar {
       const s = this.segments[i];
       positionFromEnu(seg.joint, s.holder.position);
       quaternionFromEnu(seg.q, s.holder.quaternion);
-      const status = segmentStatus(seg.flags, seg.health);
+      const status = segmentStatus(seg.flags, seg.health, seg.channel);
       const glow = this.handOf[i] >= 0 && touching[this.handOf[i]];
       const key = `${status}${glow ? '+' : ''}`;
       if (s.status !== key) {
         s.status = key;
+        s.drawn = status;
         s.material.color.copy(this.statusColours ? STATUS_COLOURS[status] : PLAIN_COLOUR);
         s.material.emissive.copy(glow ? CONTACT_GLOW : new THREE.Color(0, 0, 0));
         s.material.emissiveIntensity = glow ? 0.55 : 0;
+        // Undriven segments are see-through whatever the colour setting: which parts the sensors drive stays
+        // visible with "status colours" off too.
+        const undriven = status === 'undriven';
+        if (s.material.transparent !== undriven) {
+          s.material.transparent = undriven;
+          s.material.depthWrite = !undriven;
+          s.material.needsUpdate = true;
+        }
+        s.material.opacity = undriven ? UNDRIVEN_OPACITY : 1;
+        s.holder.children[0].castShadow = !undriven;
       }
     }
+  }
+
+  /** What each segment is drawn as right now ('ok', 'uncalibrated', 'disturbed', 'missing', 'undriven'). */
+  drawnStatus() {
+    return this.segments.map((s) => s.drawn);
   }
 
   dispose() {

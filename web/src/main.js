@@ -7,15 +7,17 @@ import { Connection } from './connection.js';
 import { positionFromEnu } from './frames.js';
 import { SceneObjects } from './objects.js';
 import { Panels, toast } from './panels.js';
+import { chooseQuality } from './quality.js';
 
 // ---- the 3D view ----------------------------------------------------------------------------------------------
 const container = document.getElementById('viewport');
-const renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
-renderer.setPixelRatio(Math.min(window.devicePixelRatio, 2));
+const quality = chooseQuality();
+const renderer = new THREE.WebGLRenderer({ antialias: !quality.low, preserveDrawingBuffer: true });
+renderer.setPixelRatio(quality.low ? 1 : Math.min(window.devicePixelRatio, 2));
 renderer.setSize(window.innerWidth, window.innerHeight);
 renderer.outputColorSpace = THREE.SRGBColorSpace;
 renderer.toneMapping = THREE.ACESFilmicToneMapping;
-renderer.shadowMap.enabled = true;
+renderer.shadowMap.enabled = !quality.low;
 renderer.shadowMap.type = THREE.PCFShadowMap;
 container.appendChild(renderer.domElement);
 
@@ -87,7 +89,12 @@ window.addEventListener('resize', resize);
 resize();
 
 // ---- state shared with the browser test -------------------------------------------------------------------------
-const stats = { snapshots: 0, posesRendered: 0, frames: 0, descriptions: 0, errors: [], lastFrameIndex: 0, calibration: null };
+// `segments` is the newest snapshot's per-node state (flags, health, channel), `drawn` what each segment is drawn as
+// (avatar.js, segmentStatus), `nodes` the node names in the same order.
+const stats = {
+  snapshots: 0, posesRendered: 0, frames: 0, descriptions: 0, errors: [], lastFrameIndex: 0, calibration: null,
+  recording: null, nodes: [], segments: [], drawn: [], quality,
+};
 window.imucapViewer = { stats, command: (name, args) => connection.command(name, args) };
 
 // ---- the connection ---------------------------------------------------------------------------------------------
@@ -100,6 +107,7 @@ const followTarget = new THREE.Vector3(0, 0.95, 0);
 const connection = new Connection({
   onDescription(description) {
     stats.descriptions++;
+    stats.nodes = description.nodes.map((n) => n.name);
     // A scene load sends the description again: the skeleton usually stays, only the objects change.
     const nodesKey = JSON.stringify(description.nodes) + JSON.stringify(description.profile);
     if (avatar && nodesKey !== avatarKey) {
@@ -127,6 +135,7 @@ const connection = new Connection({
     stats.lastFrameIndex = snapshot.frameIndex;
     stats.calibration = snapshot.calibration;
     stats.recording = snapshot.recording;
+    stats.segments = snapshot.segments.map(({ flags, health, channel }) => ({ flags, health, channel }));
     latest = snapshot;
   },
   onState(connected) {
@@ -185,6 +194,7 @@ function frame(now) {
     avatar.update(latest);
     objects.update(latest);
     stats.posesRendered++;
+    stats.drawn = avatar.drawnStatus();
     windowPoses++;
     shownAge = latest.ageMs;
     if (follow && latest.frameIndex > 0) {
@@ -207,7 +217,7 @@ function frame(now) {
   if (elapsed >= 1000) {
     const fps = (windowFrames * 1000) / elapsed;
     const poses = (windowPoses * 1000) / elapsed;
-    perf.textContent = `render ${fps.toFixed(0)} fps · poses ${poses.toFixed(0)}/s · age ${shownAge.toFixed(1)} ms`;
+    perf.textContent = `render ${fps.toFixed(0)} fps · poses ${poses.toFixed(0)}/s · age ${shownAge.toFixed(1)} ms${quality.low ? ` · ${quality.reason}: no shadows` : ''}`;
     stats.fps = fps;
     stats.posesPerSecond = poses;
     windowStart = now;

@@ -11,12 +11,18 @@ const COLOURS = {
   held: new THREE.Color('#2fd18b'),
 };
 
+/** More spheres than this in one object: each is drawn coarse. */
+const MANY_SPHERES = 24;
+
 export class SceneObjects {
   constructor(scene) {
     this.group = new THREE.Group();
     this.group.name = 'objects';
     this.objects = [];
+    // An object of many small spheres (a table, a cup: hundreds) gets a coarse sphere: the fine one would cost
+    // hundreds of thousands of triangles per frame, twice with shadows, for no difference one can see.
     this.unitSphere = new THREE.SphereGeometry(1, 20, 14);
+    this.coarseSphere = new THREE.IcosahedronGeometry(1, 1);
     const matrix = new THREE.Matrix4();
     for (const obj of scene?.objects ?? []) {
       const material = new THREE.MeshStandardMaterial({
@@ -25,7 +31,8 @@ export class SceneObjects {
         metalness: 0.1,
       });
       const spheres = obj.spheres ?? [];
-      const mesh = new THREE.InstancedMesh(this.unitSphere, material, Math.max(spheres.length, 1));
+      const geometry = spheres.length > MANY_SPHERES ? this.coarseSphere : this.unitSphere;
+      const mesh = new THREE.InstancedMesh(geometry, material, Math.max(spheres.length, 1));
       spheres.forEach(([x, y, z, r], k) => {
         matrix.makeScale(r, r, r).setPosition(x, y, z);
         mesh.setMatrixAt(k, matrix);
@@ -64,6 +71,7 @@ export class SceneObjects {
 
   dispose() {
     this.unitSphere.dispose();
+    this.coarseSphere.dispose();
     for (const o of this.objects) o.material.dispose();
   }
 }

@@ -1,4 +1,6 @@
-// The panels around the 3D view: suit status, calibration, recording, hands, scene objects and the sensor table.
+// The panels around the 3D view: suit status, calibration, recording, hands, scene objects and the sensor table
+// (a node without a sensor fitted shows "not fitted" there, its segment follows the undriven rule).
+import { segmentStatus } from './avatar.js';
 import { NODE_HEALTH, ObjectFlags, SegmentFlags } from './protocol.js';
 
 const $ = (id) => document.getElementById(id);
@@ -78,7 +80,6 @@ export class Panels {
     const lostPct = hw.framesReceived + hw.framesLost > 0 ? (100 * hw.framesLost) / (hw.framesReceived + hw.framesLost) : 0;
     setText($('hw-lost'), `${hw.framesLost} (${lostPct.toFixed(2)}%)`);
     setText($('hw-rtt'), `${hw.rttMs.toFixed(1)} ms`);
-    setText($('hw-nodes'), `${hw.nodesOk} / ${s.segments.length} ok`);
     setText($('hw-rssi'), hw.wifiRssiDbm ? `${hw.wifiRssiDbm} dBm` : '–');
     setText($('hw-temp'), `${hw.boardTempC.toFixed(1)} °C`);
 
@@ -135,25 +136,38 @@ export class Panels {
 
     let present = 0;
     let disturbed = 0;
+    let unfitted = 0;
+    const put = (cell, text, cls) => {
+      setText(cell, text);
+      if (cell.className !== cls) cell.className = cls;
+    };
     this.sensorRows.forEach((cells, i) => {
       const seg = s.segments[i];
       if (!seg) return;
       const f = seg.flags;
+      const row = cells[0].parentElement;
+      const fitted = segmentStatus(f, seg.health, seg.channel) !== 'undriven';
+      if (row.classList.contains('unfitted') === fitted) row.classList.toggle('unfitted', !fitted);
+      put(cells[1], seg.channel >= 0 ? String(seg.channel) : '–', '');
+      if (!fitted) {
+        // No sensor on this node: the segment follows the undriven rule; the sensor's columns do not apply.
+        unfitted++;
+        put(cells[2], 'not fitted', 'unfitted');
+        for (let k = 3; k < 7; k++) put(cells[k], '–', 'no');
+        return;
+      }
       const ok = (f & SegmentFlags.present) !== 0 && seg.health === 0;
       if (ok) present++;
       if (f & SegmentFlags.magDisturbed) disturbed++;
-      const put = (cell, text, cls) => {
-        setText(cell, text);
-        if (cell.className !== cls) cell.className = cls;
-      };
-      put(cells[1], seg.channel >= 0 ? String(seg.channel) : '–', '');
       put(cells[2], ok ? 'ok' : NODE_HEALTH[seg.health] && seg.health !== 0 ? NODE_HEALTH[seg.health] : 'no data', ok ? 'yes' : 'bad');
       put(cells[3], f & SegmentFlags.gyroCalibrated ? 'yes' : 'no', f & SegmentFlags.gyroCalibrated ? 'yes' : 'no');
       put(cells[4], f & SegmentFlags.magCalibrated ? 'yes' : 'no', f & SegmentFlags.magCalibrated ? 'yes' : 'no');
       put(cells[5], f & SegmentFlags.aligned ? 'yes' : 'no', f & SegmentFlags.aligned ? 'yes' : 'no');
       put(cells[6], f & SegmentFlags.magDisturbed ? 'disturbed' : 'clean', f & SegmentFlags.magDisturbed ? 'warn' : 'no');
     });
-    setText($('sensors-summary'), `${present}/${s.segments.length} reporting${disturbed ? ` · ${disturbed} disturbed` : ''}`);
+    const fittedCount = s.segments.length - unfitted;
+    setText($('sensors-summary'), `${present}/${fittedCount} reporting${unfitted ? ` · ${unfitted} not fitted` : ''}${disturbed ? ` · ${disturbed} disturbed` : ''}`);
+    setText($('hw-nodes'), `${hw.nodesOk} / ${fittedCount} ok${unfitted ? ` · ${unfitted} not fitted` : ''}`);
   }
 }
 

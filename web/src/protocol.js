@@ -41,6 +41,8 @@ export const LINK_PHASES = ['searching', 'claiming', 'connected', 'streaming', '
 export const CALIBRATION_STEPS = ['gyro', 'mag', 'tpose', 'npose'];
 export const CALIBRATION_PHASES = ['idle', 'running', 'done', 'failed'];
 export const NODE_HEALTH = ['ok', 'not fitted', 'not responding', 'saturated', 'fault'];
+/** The node health of a channel with no sensor fitted (a partial suit). */
+export const NODE_HEALTH_NOT_FITTED = 1;
 
 const decoder = new TextDecoder();
 

@@ -36,7 +36,7 @@ target_compile_definitions(imucap_web PUBLIC BOOST_BEAST_USE_STD_STRING_VIEW
 # g++ 12 -O2 reports -Wnull-dereference inside Boost.Asio's scheduler (scheduler.ipp) once it is inlined: a false
 # positive in a system header that the diagnostic pragmas cannot reach. Only the files that run an io_context.
 set_source_files_properties(web_server.cpp tests/web_server_test.cpp tests/session_backend_test.cpp
-  PROPERTIES COMPILE_OPTIONS -Wno-null-dereference)
+  tests/demo_test.cpp PROPERTIES COMPILE_OPTIONS -Wno-null-dereference)
 
 # What a viewer's connection sends: commands, request targets, Host and Origin headers (scripts/fuzz).
 imucap_add_fuzzer(web_command_fuzz SOURCES fuzz/web_command_fuzz.cpp DEPS imucap::web imucap::build_flags)
@@ -62,15 +62,31 @@ if(TARGET imucap_cli AND "src/session.cpp" IN_LIST runtime_sources)
   # The viewer's commands against a live session and the simulated suit.
   imucap_add_test(web_session_tests SOURCES tests/session_backend_test.cpp
     DEPS imucap::web imucap::sim LABELS web)
-  # The viewer in headless Chromium against `imucap demo` (skipped, exit 77, when there is no Chromium).
-  # Off by default for now: its checks of the recording buttons and of the reply to a calibration started from the
-  # page time out against the demo (docs/viewer.md, "Tests"); the page, pose rate and screenshot checks pass.
-  option(IMUCAP_BROWSER_TESTS "Run the viewer in headless Chromium as a test" OFF)
-  if(IMUCAP_BUILD_TESTS AND IMUCAP_BROWSER_TESTS AND TARGET imucap_viewer)
-    add_test(NAME viewer_browser
-      COMMAND ${IMUCAP_NODE} ${IMUCAP_VIEWER_SOURCE_DIR}/test/browser_test.mjs --imucap $<TARGET_FILE:imucap_cli>
-              --out ${CMAKE_BINARY_DIR}/web/browser
-      WORKING_DIRECTORY ${IMUCAP_VIEWER_SOURCE_DIR})
-    set_tests_properties(viewer_browser PROPERTIES LABELS browser SKIP_RETURN_CODE 77 TIMEOUT 300)
+  # imucap demo as a user runs it (the built binary): self-calibration around a recording, --config.
+  imucap_add_test(demo_tests SOURCES tests/demo_test.cpp DEPS imucap::web imucap::sim LABELS web TIMEOUT 400)
+  if(TARGET demo_tests)
+    target_compile_definitions(demo_tests PRIVATE IMUCAP_CLI_PATH="$<TARGET_FILE:imucap_cli>")
+    if(IMUCAP_SANITIZE)
+      target_compile_definitions(demo_tests PRIVATE IMUCAP_SANITIZED)
+    endif()
+    target_include_directories(demo_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../tests)
+    add_dependencies(demo_tests imucap_cli)
+  endif()
+  # The viewer in headless Chromium against `imucap demo` (docs/viewer.md, "Tests"): skipped (exit 77) without
+  # Chromium or node. It keeps one core busy drawing in software and runs two demos in real time, so it takes both
+  # of ctest's slots. Optimised builds only: under the sanitizers the demo's solver falls seconds behind the suit
+  # (the magnetometer step's end alone takes about 15 s there, and the step fails); the server and page paths it
+  # drives are checked there by web_server_tests, web_session_tests and demo_tests.
+  if(IMUCAP_BUILD_TESTS AND NOT IMUCAP_SANITIZE)
+    if(TARGET imucap_viewer)
+      add_test(NAME viewer_browser
+        COMMAND ${IMUCAP_NODE} ${IMUCAP_VIEWER_SOURCE_DIR}/test/browser_test.mjs --imucap $<TARGET_FILE:imucap_cli>
+                --out ${CMAKE_BINARY_DIR}/web/browser
+        WORKING_DIRECTORY ${IMUCAP_VIEWER_SOURCE_DIR})
+    else()
+      set(no_viewer "SKIP: node/npm not found, so the viewer is not built (scripts/bootstrap installs them)")
+      add_test(NAME viewer_browser COMMAND sh -c "echo '${no_viewer}'; exit 77")
+    endif()
+    set_tests_properties(viewer_browser PROPERTIES LABELS browser SKIP_RETURN_CODE 77 TIMEOUT 900 PROCESSORS 2)
   endif()
 endif()

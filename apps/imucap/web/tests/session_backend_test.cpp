@@ -28,10 +28,7 @@ using test::WsClient;
 class LiveFixture : public ::testing::Test {
  protected:
   void SetUp() override {
-    std::random_device rd;
-    dir_ = std::filesystem::temp_directory_path() / ("imucap-backend-test-" + std::to_string(rd()));
-    std::filesystem::create_directories(dir_ / "site");
-    std::ofstream(dir_ / "site" / "index.html") << "<!doctype html>";
+    dir_ = test::makeSiteFolder("imucap-backend-test-");
 
     auto motion = sim::BodyMotion::builtin("tpose", sim::BodyMotionParams{});
     ASSERT_TRUE(motion) << motion.error().describe();

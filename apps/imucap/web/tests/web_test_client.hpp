@@ -13,6 +13,9 @@
 
 #include <cstdint>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <random>
 #include <optional>
 #include <string>
 #include <vector>
@@ -24,6 +27,16 @@ namespace http = beast::http;
 namespace websocket = beast::websocket;
 namespace net = boost::asio;
 using tcp = net::ip::tcp;
+
+/// A new folder in the system's temporary folder, named `prefix` and a random number, holding a stand-in viewer
+/// (site/index.html) for a server's --web-dir; the caller removes it.
+inline std::filesystem::path makeSiteFolder(const std::string& prefix) {
+  std::random_device rd;
+  const auto dir = std::filesystem::temp_directory_path() / (prefix + std::to_string(rd()));
+  std::filesystem::create_directories(dir / "site");
+  std::ofstream(dir / "site" / "index.html") << "<!doctype html>";
+  return dir;
+}
 
 inline void setReceiveTimeout(tcp::socket& socket, int seconds) {
   timeval tv{seconds, 0};
