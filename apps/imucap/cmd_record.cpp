@@ -447,6 +447,10 @@ void printDriven(const runtime::ExportSummary& summary, const std::string* bvh_o
     const body::NodeMask left_out = ~summary.exported & body::allNodesMask();
     std::printf("%s: %zu joints written, %zu segments left out: %s\n", bvh_out->c_str(), summary.exported.count(),
                 left_out.count(), nodeList(left_out).c_str());
+    if (summary.hand_positions) {
+      std::printf("%s: the hands have position channels (placed apart from their arms in some frames)\n",
+                  bvh_out->c_str());
+    }
   }
 }
 

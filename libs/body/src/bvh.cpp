@@ -220,7 +220,9 @@ BvhFramePose decodeFrame(const BvhClip& clip, std::size_t frame) {
       if (isRotation(c)) {
         r = r * Quat::fromAxisAngle(axisOf(c), degToRad(v));
       } else {
-        t += v * axisOf(c);
+        // A position channel replaces the OFFSET's component along its axis (as Blender and three.js read it).
+        const Vec3 axis = axisOf(c);
+        t += (v - t.dot(axis)) * axis;
       }
     }
     pose.local_rotation[j] = r;

@@ -56,7 +56,10 @@ BvhWriter::BvhWriter(const Skeleton& skeleton, BvhExportParams params) : params_
     if (parent) {
       joint.parent = joint_of_[index(*parent)];
       joint.offset = kCmPerM * (b_ * skeleton.jointOffset(node));
-      joint.channels.assign(kRotationChannels.begin(), kRotationChannels.end());
+      if (params_.hand_positions && kindOf(node) == SegmentKind::Hand) {
+        joint.channels = {BvhChannel::Xposition, BvhChannel::Yposition, BvhChannel::Zposition};
+      }
+      joint.channels.insert(joint.channels.end(), kRotationChannels.begin(), kRotationChannels.end());
     } else {
       joint.channels = {BvhChannel::Xposition, BvhChannel::Yposition, BvhChannel::Zposition};
       joint.channels.insert(joint.channels.end(), kRotationChannels.begin(), kRotationChannels.end());
@@ -98,7 +101,7 @@ NodeMask BvhWriter::jointsOf(const NodeMask& keep) const {
   return out;
 }
 
-BvhClip BvhWriter::clipOf(const NodeMask& keep) const {
+BvhClip BvhWriter::clipOf(const NodeMask& keep, bool hand_positions) const {
   const NodeMask kept = jointsOf(keep);
   BvhClip out;
   out.frame_time_s = clip_.frame_time_s;
@@ -109,6 +112,9 @@ BvhClip BvhWriter::clipOf(const NodeMask& keep) const {
     if (!kept.test(index(node_of_joint_[j]))) continue;
     BvhJoint joint = clip_.joints[j];
     if (joint.parent) joint.parent = new_index[*joint.parent];
+    if (!hand_positions && joint.parent && joint.channels.size() == 6) {
+      joint.channels.erase(joint.channels.begin(), joint.channels.begin() + 3);  // a hand's position channels
+    }
     if (!joint.end_site) {
       const std::vector<std::size_t> children = clip_.children(j);
       const bool all_left_out = std::none_of(children.begin(), children.end(), [&](std::size_t c) {
@@ -128,22 +134,34 @@ BvhClip BvhWriter::clipOf(const NodeMask& keep) const {
     const double* row = clip_.values.data() + f * old_channels;
     for (const std::size_t j : sources) {
       const BvhJoint& joint = clip_.joints[j];
-      out.values.insert(out.values.end(), row + joint.first_channel, row + joint.first_channel + joint.channels.size());
+      const std::size_t skip = !hand_positions && joint.parent && joint.channels.size() == 6 ? 3 : 0;
+      out.values.insert(out.values.end(), row + joint.first_channel + skip,
+                        row + joint.first_channel + joint.channels.size());
     }
   }
   return out;
 }
 
-void BvhWriter::addFrame(const SegmentOrientations& q_world_segment, const Vec3& root_m) {
+void BvhWriter::addFrame(const SegmentOrientations& q_world_segment, const Vec3& root_m,
+                         const std::array<Vec3, kNodeCount>* joint_m) {
   std::array<Quat, kNodeCount> g{};
   for (std::size_t i = 0; i < kNodeCount; ++i) g[i] = toBvhRotation(q_world_segment[i]);
   for (std::size_t j = 0; j < node_of_joint_.size(); ++j) {
     const NodeId node = node_of_joint_[j];
     const auto parent = parentOf(node);
+    const BvhJoint& joint = clip_.joints[j];
     const Quat local = parent ? g[index(*parent)].inverse() * g[index(node)] : g[index(node)];
     if (!parent) {
       const Vec3 p = toBvhPosition_cm(root_m);
       clip_.values.insert(clip_.values.end(), {p.x(), p.y(), p.z()});
+    } else if (joint.channels.size() == 6) {
+      // A hand's position channels: its joint in its parent's frame (the file's units), replacing the offset.
+      Vec3 t = joint.offset;
+      if (joint_m != nullptr) {
+        const Vec3 d = kCmPerM * (c_ * ((*joint_m)[index(node)] - (*joint_m)[index(*parent)]));
+        t = g[index(*parent)].inverse() * d;
+      }
+      clip_.values.insert(clip_.values.end(), {t.x(), t.y(), t.z()});
     }
     const auto e = quatToEulerZXY(local);
     clip_.values.insert(clip_.values.end(), e.begin(), e.end());

@@ -243,6 +243,56 @@ TEST(BvhWriter, APartialClipKeepsTheDrivenSubtreesAndTheirAncestors) {
   EXPECT_TRUE(formatBvh(root));
 }
 
+TEST(BvhWriter, HandPositionChannelsCarryAHandPlacedApartFromItsArm) {
+  // Gloves without arm sensors: the hand is placed where no forearm reaches. With hand_positions each hand joint
+  // carries its place relative to its forearm, read back by position channels that replace the OFFSET.
+  const Skeleton skeleton(BodyProfile::fromHeight(1.7).value());
+  BvhExportParams params;
+  params.hand_positions = true;
+  BvhWriter writer(skeleton, params);
+  constexpr int kFrames = 4;
+  std::vector<std::array<Vec3, kNodeCount>> joints;
+  for (int f = 0; f < kFrames; ++f) {
+    const SegmentOrientations q = samplePose(f);
+    const Vec3 root(0.1 * f, 0.0, 0.9);
+    auto fk = forwardKinematics(skeleton, q, root);
+    // The left hand 30 cm forward of where its forearm ends, the right hand on its arm.
+    fk.joint_m[index(NodeId::LeftHand)] += Vec3(0.0, 0.3, 0.05 * f);
+    joints.push_back(fk.joint_m);
+    writer.addFrame(q, root, &joints.back());
+  }
+  auto text = formatBvh(writer.clip());
+  ASSERT_TRUE(text) << text.error().describe();
+  EXPECT_NE(text->find("JOINT LeftHand\n"), std::string::npos);
+  auto clip = parseBvh(*text);
+  ASSERT_TRUE(clip) << clip.error().describe();
+  const std::size_t left = *clip->findJoint("LeftHand");
+  const std::size_t right = *clip->findJoint("RightHand");
+  EXPECT_EQ(clip->joints[left].channels.size(), 6u);
+  EXPECT_EQ(clip->joints[right].channels.size(), 6u);
+  EXPECT_EQ(clip->joints[left].channels[0], BvhChannel::Xposition);
+  for (int f = 0; f < kFrames; ++f) {
+    std::vector<Quat> g;
+    std::vector<Vec3> p;
+    globalPose(*clip, decodeFrame(*clip, static_cast<std::size_t>(f)), g, p);
+    const auto& j = joints[static_cast<std::size_t>(f)];
+    EXPECT_LT((p[left] - writer.toBvhPosition_cm(j[index(NodeId::LeftHand)])).norm(), 1e-3) << f;
+    EXPECT_LT((p[right] - writer.toBvhPosition_cm(j[index(NodeId::RightHand)])).norm(), 1e-3) << f;
+    // The fingers go with their hand.
+    const Vec3 d = p[*clip->findJoint("LeftHandIndex1")] - p[left];
+    EXPECT_NEAR(d.norm(), 100.0 * skeleton.jointOffset(fingerNode(Side::Left, Finger::Index, 0)).norm(), 1e-3);
+  }
+  // Without them (no hand was placed): the same joints, three channels each, hands back on their forearms.
+  const BvhClip plain = writer.clipOf(allNodesMask(), false);
+  EXPECT_EQ(plain.channelCount(), 3 + 3 * kNodeCount);
+  std::vector<Quat> g;
+  std::vector<Vec3> p;
+  globalPose(plain, decodeFrame(plain, 0), g, p);
+  const auto fk = forwardKinematics(skeleton, samplePose(0), Vec3(0.0, 0.0, 0.9));
+  EXPECT_LT((p[*plain.findJoint("LeftHand")] - writer.toBvhPosition_cm(fk.joint_m[index(NodeId::LeftHand)])).norm(),
+            1e-3);
+}
+
 TEST(BvhWriter, RestPoseFacesPlusZWithYUp) {
   const Skeleton skeleton(BodyProfile::fromHeight(1.8).value());
   BvhWriter writer(skeleton);  // forward = north

@@ -7,6 +7,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -109,11 +110,15 @@ struct Pose {
   double t_s = 0.0;
   body::SegmentOrientations q{};
   Vec3 root_m = Vec3::Zero();
+  std::array<Vec3, kNodeCount> joint_m{};
 };
 
 void take(const Snapshot& s, Pose& out) {
   out.t_s = s.t_s;
-  for (std::size_t n = 0; n < kNodeCount; ++n) out.q[n] = s.segments[n].q_world_segment;
+  for (std::size_t n = 0; n < kNodeCount; ++n) {
+    out.q[n] = s.segments[n].q_world_segment;
+    out.joint_m[n] = s.segments[n].joint_m;
+  }
   out.root_m = s.root_m;
 }
 
@@ -122,7 +127,10 @@ Pose blend(const Pose& a, const Pose& b, double t_s) {
   const double u = span > 0.0 ? std::clamp((t_s - a.t_s) / span, 0.0, 1.0) : 1.0;
   Pose out;
   out.t_s = t_s;
-  for (std::size_t n = 0; n < kNodeCount; ++n) out.q[n] = Quat::slerp(a.q[n], b.q[n], u);
+  for (std::size_t n = 0; n < kNodeCount; ++n) {
+    out.q[n] = Quat::slerp(a.q[n], b.q[n], u);
+    out.joint_m[n] = a.joint_m[n] + u * (b.joint_m[n] - a.joint_m[n]);
+  }
   out.root_m = a.root_m + u * (b.root_m - a.root_m);
   return out;
 }
@@ -134,6 +142,7 @@ void countDriven(const Snapshot& s, ExportSummary& summary) {
   for (std::size_t n = 0; n < kNodeCount; ++n) {
     if (s.segments[n].flags & kSegmentDriven) ++summary.driven_frames[n];
     if (s.segments[n].flags & kSegmentTracked) ++summary.tracked_frames[n];
+    if (s.segments[n].flags & kSegmentPlaced) ++summary.placed_frames[n];
   }
 }
 
@@ -179,6 +188,8 @@ Result<ExportSummary> exportBvh(const fs::path& recording, const fs::path& out, 
   body::BvhExportParams bvh_params;
   bvh_params.frame_time_s = 1.0 / params.bvh_fps;
   bvh_params.include_fingers = params.include_fingers;
+  // Written with the hands' positions; they stay in the file only when a hand was placed apart from its arm.
+  bvh_params.hand_positions = true;
   body::BvhWriter writer(skeleton, bvh_params);
 
   Progress progress(params, **replay);
@@ -198,7 +209,7 @@ Result<ExportSummary> exportBvh(const fs::path& recording, const fs::path& out, 
       const double t = static_cast<double>(next_frame) / params.bvh_fps;
       if (t > current.t_s) break;
       const Pose p = blend(previous, current, t);
-      writer.addFrame(p.q, p.root_m);
+      writer.addFrame(p.q, p.root_m, &p.joint_m);
       ++next_frame;
     }
     previous = current;
@@ -213,7 +224,9 @@ Result<ExportSummary> exportBvh(const fs::path& recording, const fs::path& out, 
   }
   const body::NodeMask keep = params.driven_only ? drivenNodes(result) : body::allNodesMask();
   result.exported = writer.jointsOf(keep);
-  auto text = params.driven_only ? body::formatBvh(writer.clipOf(keep)) : body::formatBvh(writer.clip());
+  result.hand_positions = std::any_of(result.placed_frames.begin(), result.placed_frames.end(),
+                                      [](std::uint64_t f) { return f > 0; });
+  auto text = body::formatBvh(writer.clipOf(keep, result.hand_positions));
   if (!text) return std::move(text).error();
   file.write(*text);
   if (Status s = file.close(); !s) return std::move(s).error();

@@ -249,6 +249,10 @@ TEST_F(ExportTest, BvhDrivenOnlyLeavesOutTheSubtreesWithoutASensor) {
     auto full_clip = body::parseBvh(readText(full));
     ASSERT_TRUE(full_clip);
     EXPECT_EQ(full_clip->joints.size(), kNodeCount);
+    // Gloves without arms are placed apart from their arms: then, and only then, the hands carry positions.
+    const bool placed = c.config == body::SuitConfiguration::Hands;
+    EXPECT_EQ(everything->hand_positions, placed) << name;
+    EXPECT_EQ(full_clip->joints[*full_clip->findJoint("LeftHand")].channels.size(), placed ? 6u : 3u) << name;
   }
 }
 
@@ -273,6 +277,14 @@ TEST_F(ExportTest, BvhDrivenOnlyKeepsAHandThatATrackerPlaced) {
   EXPECT_GT(clip->joints[*hand].end_site->norm(), 10.0);
   EXPECT_FALSE(clip->findJoint("LeftHandIndex1"));
   EXPECT_FALSE(clip->findJoint("RightHand"));
+  // The file puts the hand where the tracker said (its position channels), not at the end of the neutral arm.
+  ASSERT_TRUE(summary->hand_positions);
+  std::vector<Quat> g;
+  std::vector<Vec3> p;
+  body::globalPose(*clip, body::decodeFrame(*clip, clip->frame_count - 1), g, p);
+  const body::BvhWriter frames(body::Skeleton(body::BodyProfile{}));
+  EXPECT_LT((p[*hand] - frames.toBvhPosition_cm(track.command.hand_pose->wrist_m)).norm(), 0.01)
+      << "cm from the tracker's place";
 }
 
 TEST_F(ExportTest, RefusesAnExistingOutputUnlessOverwriting) {

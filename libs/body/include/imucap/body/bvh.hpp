@@ -49,7 +49,7 @@ struct BvhClip {
 /// One decoded frame: each joint's local rotation and translation (v_parent = translation + rotation * v_joint).
 struct BvhFramePose {
   std::vector<Quat> local_rotation;
-  std::vector<Vec3> local_translation;  ///< OFFSET + position channels, file units
+  std::vector<Vec3> local_translation;  ///< OFFSET, each position channel replacing its axis' part; file units
 };
 
 BvhFramePose decodeFrame(const BvhClip& clip, std::size_t frame);

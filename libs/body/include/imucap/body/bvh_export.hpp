@@ -25,6 +25,10 @@ struct BvhExportParams {
   double forward_heading_rad = 0.5 * kPi;
   double frame_time_s = 1.0 / 60.0;
   bool include_fingers = true;  ///< false: the hands end in an End Site, no finger joints
+  /// Position channels on both hand joints (before their rotations): where each wrist is relative to its forearm,
+  /// for hands placed apart from their arms (gloves without arm sensors, docs/body.md). Their values are the
+  /// fixed forearm-to-wrist offset for a hand on its arm. clipOf() can leave them out again.
+  bool hand_positions = false;
 };
 
 /// The BVH joint name of a node ("Hips", "LeftForeArm", "RightHandPinky2", ...).
@@ -35,15 +39,19 @@ class BvhWriter {
  public:
   BvhWriter(const Skeleton& skeleton, BvhExportParams params = {});
 
-  /// Appends one frame: world segment orientations and the pelvis joint position (metres, ENU).
-  void addFrame(const SegmentOrientations& q_world_segment, const Vec3& root_m);
+  /// Appends one frame: world segment orientations and the pelvis joint position (metres, ENU). With
+  /// hand_positions, `joint_m` gives every joint's position (metres, ENU; the hands' and forearms' are used); a
+  /// frame without it writes the hands at their fixed offsets.
+  void addFrame(const SegmentOrientations& q_world_segment, const Vec3& root_m,
+                const std::array<Vec3, kNodeCount>* joint_m = nullptr);
 
   /// The clip so far (hierarchy in centimetres, frames as added).
   const BvhClip& clip() const { return clip_; }
   /// The clip so far with only the joints of the nodes in `keep` and of their ancestors: every subtree without a
   /// node of `keep` is left out (the root always stays). A joint whose children are all left out ends in an End
   /// Site at its first child's joint (a hand: at its straight middle fingertip), so its bone keeps its length.
-  BvhClip clipOf(const NodeMask& keep) const;
+  /// `hand_positions` false drops the hands' position channels (when the writer has them).
+  BvhClip clipOf(const NodeMask& keep, bool hand_positions = true) const;
   /// The nodes clipOf(keep) writes as joints.
   NodeMask jointsOf(const NodeMask& keep) const;
   /// The BVH joint index of a node (empty for fingers when they are left out).

@@ -52,7 +52,11 @@ struct ExportSummary {
   /// undriven rule), and in which it followed a tracker pose (hands only).
   std::array<std::uint64_t, kNodeCount> driven_frames{};
   std::array<std::uint64_t, kNodeCount> tracked_frames{};
+  /// Per segment: the solved frames in which it was placed apart from its arm (a hand at its configured place or a
+  /// tracker pose: kSegmentPlaced). A BVH with such frames gives both hand joints position channels.
+  std::array<std::uint64_t, kNodeCount> placed_frames{};
   body::NodeMask exported;  ///< BVH: the segments written as joints (CSV: all)
+  bool hand_positions = false;  ///< BVH: the hand joints have position channels
 };
 
 /// Replays `recording` and writes a BVH file. Errors: the recording's (NotFound, Corrupt, ...), Io (output exists
