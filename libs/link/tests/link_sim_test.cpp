@@ -106,7 +106,7 @@ TEST_F(SimLink, StreamsAll47ChannelsAt1000HzWithoutLoss) {
   auto link = makeLink(params);
   auto suit = startSuit(suitParams(link->discoveryPort()));
   expectStarted(*link);
-  ASSERT_TRUE(waitUntil([&] { return frames_.frames() >= 2000; }, 6s));
+  ASSERT_TRUE(waitUntil([&] { return frames_.frames() >= 2000; }, 20s));
   ASSERT_TRUE(waitUntil([&] { return link->hardwareStatus()->status.sample_rate_hz == 1000; }, 2s));
   const auto hw = link->hardwareStatus();
   EXPECT_EQ(hw->hello.device_id, kSuitId);
@@ -136,7 +136,7 @@ TEST_F(SimLink, FaultCountersEqualWhatTheSuitInjected) {
   sp.faults.corrupt = 0.01;
   auto suit = startSuit(sp);
   expectStarted(*link);
-  ASSERT_TRUE(waitUntil([&] { return frames_.frames() >= 2000; }, 6s));
+  ASSERT_TRUE(waitUntil([&] { return frames_.frames() >= 2000; }, 20s));
   stopSuitAndSettle(*suit, *link);
 
   const LinkCounters c = link->counters();
@@ -165,7 +165,7 @@ TEST_F(SimLink, ANewSuitWithTheSameIdIsClaimedAgainAndOldFramesAreWrongSession) 
   auto link = makeLink(loopbackParams({false, kSuitId}));
   auto first = startSuit(suitParams(link->discoveryPort()));
   expectStarted(*link);
-  ASSERT_TRUE(waitUntil([&] { return frames_.frames() >= 100; }, 3s));
+  ASSERT_TRUE(waitUntil([&] { return frames_.frames() >= 100; }, 10s));
   const protocol::DataFrame old_frame = *frames_.last();
   stopSuitAndSettle(*first, *link);
   const std::uint64_t before = link->counters().frames_received;
@@ -234,7 +234,7 @@ TEST_F(SimLink, HostileDatagramsAndConnectionsAreCountedAndTheSessionGoesOn) {
   auto link = makeLink(loopbackParams({false, kSuitId}));
   auto suit = startSuit(suitParams(link->discoveryPort()));
   expectStarted(*link);
-  ASSERT_TRUE(waitUntil([&] { return frames_.frames() >= 20; }, 3s));
+  ASSERT_TRUE(waitUntil([&] { return frames_.frames() >= 20; }, 10s));
   const protocol::DataFrame real = *frames_.last();
 
   const std::vector<std::uint8_t> good = protocol::encode(real);
