@@ -71,12 +71,18 @@ void OrientationFilter::sampleStep(const Vec3& gyr, const Vec3& acc, const Vec3*
     if (periods <= 1.0) {
       st.q_gyr = mul(st.q_gyr, detail::expRot(w * coeffs_.dt_s));
     } else {
-      // Samples lost before this one: each missing instant's rate on the line from the last rate to this one.
+      // Samples lost before this one: each missing instant's rate on the line from the last rate to this one,
+      // integrated in at most kBridgeSteps steps (so a long bridge costs no more than a few samples: a machine that
+      // falls behind must not fall further behind), each with the mean rate of the periods it covers. Exact for a
+      // steady turn; for n <= kBridgeSteps it is one step per missing period.
+      constexpr int kBridgeSteps = 4;
       const Vec3 w_last = st.gyr_last - st.bias_rad_s;
-      const auto n = static_cast<int>(std::lround(periods));
-      for (int k = 1; k <= n; ++k) {
-        const double f = static_cast<double>(k) / static_cast<double>(n);
-        st.q_gyr = mul(st.q_gyr, detail::expRot((w_last + f * (w - w_last)) * coeffs_.dt_s));
+      const double n = std::round(periods);
+      const int steps = std::min(kBridgeSteps, static_cast<int>(n));
+      const double span = n / steps;  // periods per step
+      for (int j = 1; j <= steps; ++j) {
+        const double f = ((static_cast<double>(j) - 0.5) * span + 0.5) / n;  // mean of k / n over the step
+        st.q_gyr = mul(st.q_gyr, detail::expRot((w_last + f * (w - w_last)) * (span * coeffs_.dt_s)));
       }
       st.q_gyr = renormalise(st.q_gyr);
     }
