@@ -42,10 +42,15 @@ void SessionImpl::processLoop() {
       any = true;
       // Commands queued meanwhile are applied before the next frame.
       if (controls_pending_.load(std::memory_order_acquire)) handleControls();
+      if (stopping_.load(std::memory_order_acquire)) break;
     }
     if (stopping_.load(std::memory_order_acquire)) {
-      if (queue_.read_available() == 0) break;
-      continue;
+      // What was queued when the stop came is solved; frames still arriving meanwhile are not waited for (a
+      // solver slower than the suit would otherwise never see the queue empty, and the stop would never end).
+      for (std::size_t left = queue_.read_available(); left > 0 && queue_.consume_one(process); --left) {
+      }
+      if (controls_pending_.load(std::memory_order_acquire)) handleControls();
+      break;
     }
     if (!any && !controls_pending_.load(std::memory_order_acquire)) wake_.wait(seen, std::memory_order_acquire);
   }
