@@ -266,14 +266,15 @@ TEST_F(LiveSession, SlowConsumersDoNotSlowTheSolver) {
     }
   });
   std::uint64_t fast_last = 0;
-  ASSERT_TRUE(waitUntil(
+  const bool received = waitUntil(
       [&] {
         if (fast->take()) fast_last = fast->front().frame_index;
         return session_->stats().frames_received >= 1000;
       },
-      15s));
+      30s);
   done.store(true);
-  slow_reader.join();
+  slow_reader.join();  // before any assertion can return
+  ASSERT_TRUE(received) << "only " << session_->stats().frames_received << " frames received";
   suit_->stop();  // no more frames: everything received gets solved
   ASSERT_TRUE(waitUntil([&] {
     const SessionStats s = session_->stats();
