@@ -28,6 +28,10 @@ constexpr std::array<std::string_view, 2 * kHandNodeCount> kHandNames{
 constexpr std::array<BvhChannel, 3> kRotationChannels{BvhChannel::Zrotation, BvhChannel::Xrotation,
                                                       BvhChannel::Yrotation};
 
+/// A joint below the root with position channels (a hand, with BvhExportParams::hand_positions): three position
+/// channels before its three rotations.
+bool hasHandPositions(const BvhJoint& joint) { return joint.parent && joint.channels.size() == 6; }
+
 }  // namespace
 
 std::string_view bvhJointName(NodeId node) {
@@ -112,7 +116,7 @@ BvhClip BvhWriter::clipOf(const NodeMask& keep, bool hand_positions) const {
     if (!kept.test(index(node_of_joint_[j]))) continue;
     BvhJoint joint = clip_.joints[j];
     if (joint.parent) joint.parent = new_index[*joint.parent];
-    if (!hand_positions && joint.parent && joint.channels.size() == 6) {
+    if (!hand_positions && hasHandPositions(joint)) {
       joint.channels.erase(joint.channels.begin(), joint.channels.begin() + 3);  // a hand's position channels
     }
     if (!joint.end_site) {
@@ -134,7 +138,7 @@ BvhClip BvhWriter::clipOf(const NodeMask& keep, bool hand_positions) const {
     const double* row = clip_.values.data() + f * old_channels;
     for (const std::size_t j : sources) {
       const BvhJoint& joint = clip_.joints[j];
-      const std::size_t skip = !hand_positions && joint.parent && joint.channels.size() == 6 ? 3 : 0;
+      const std::size_t skip = !hand_positions && hasHandPositions(joint) ? 3 : 0;
       out.values.insert(out.values.end(), row + joint.first_channel + skip,
                         row + joint.first_channel + joint.channels.size());
     }
@@ -154,7 +158,7 @@ void BvhWriter::addFrame(const SegmentOrientations& q_world_segment, const Vec3&
     if (!parent) {
       const Vec3 p = toBvhPosition_cm(root_m);
       clip_.values.insert(clip_.values.end(), {p.x(), p.y(), p.z()});
-    } else if (joint.channels.size() == 6) {
+    } else if (hasHandPositions(joint)) {
       // A hand's position channels: its joint in its parent's frame (the file's units), replacing the offset.
       Vec3 t = joint.offset;
       if (joint_m != nullptr) {

@@ -205,8 +205,8 @@ void SolverImpl::solveSensors(const protocol::DataFrame& frame, Snapshot& out) {
         filter.reacquire(cal.acc_m_s2);
         return_t_[node] = t_s_;
       } else {
-        // A short gap: the rate is held over the missing instants (a turn the filter did not integrate would
-        // only be corrected at the pace of its time constants).
+        // A short gap: the filter bridges the missing periods (a turn it did not integrate would only be
+        // corrected at the pace of its time constants).
         periods = std::round(since_s * params_.sample_rate_hz);
       }
     }
