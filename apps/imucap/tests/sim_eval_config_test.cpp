@@ -73,6 +73,10 @@ TEST_P(SimEvalConfigurations, CalibratesSolvesAndMatchesTheFullSuitOnItsSegments
     EXPECT_EQ(r.calibration[i].step, names[i]);
     EXPECT_TRUE(r.calibration[i].ok) << r.calibration[i].step << ": " << r.calibration[i].message;
   }
+  // the Mag step measures the hinge joints the configuration has (knees, fingers) and the T-pose takes the body's
+  // heading from them,
+  EXPECT_NE(r.calibration[1].message.find("hinge axes of"), std::string::npos) << r.calibration[1].message;
+  EXPECT_NE(r.calibration[2].message.find("hinge axes"), std::string::npos) << r.calibration[2].message;
   // the frames solve and exactly the driven segments are scored,
   EXPECT_EQ(r.frames, full_->frames);
   EXPECT_GT(r.frames, 1000u);
@@ -103,11 +107,9 @@ TEST_P(SimEvalConfigurations, CalibratesSolvesAndMatchesTheFullSuitOnItsSegments
   // the driven segments are as accurate as the same segments of the full suit (same seed),
   const double partial = pooledRms(r, nodes);
   const double full = pooledRms(*full_, nodes);
-  // Known gap, lower only: the T-pose takes the body's forward heading from the sensors present, and 7 sensors
-  // with unknown strap turns average to a worse heading than 47 (seed 1: 4.8 deg against 0.9 deg), which every
-  // leg segment then carries (docs/body.md, "Suit configurations"). Its bound is wider until the heading comes
-  // from the legs' motion as well.
-  const double tolerance_deg = config == SuitConfiguration::Lower ? 1.0 : 0.5;
+  // (Each configuration with both legs takes the body's heading from the knees' hinge axes, found during the
+  // calibration moves: `lower` with its 7 sensors no longer averages fewer strap turns into a worse heading.)
+  const double tolerance_deg = 0.5;
   EXPECT_LE(std::abs(partial - full), tolerance_deg)
       << "driven segments " << partial << " deg RMS, full suit " << full;
   EXPECT_GT(partial, 0.0);

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstdio>
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace imucap::body {
 namespace {
@@ -35,20 +37,69 @@ SwingTwist splitAboutVertical(const Quat& d) {
   return {heading, (d * twist.inverse()).angle()};
 }
 
-/// The circular mean of the voting sensors' headings.
-Result<double> circularMeanHeading(const std::array<SwingTwist, kNodeCount>& at_zero, const NodeMask& voters) {
+/// Headings (radians counter-clockwise from east) that vote for the body's forward direction.
+using Votes = std::vector<double>;
+
+Result<double> circularMean(const Votes& votes) {
   double sx = 0.0;
   double sy = 0.0;
-  for (std::size_t i = 0; i < kNodeCount; ++i) {
-    if (!voters.test(i)) continue;
-    sx += std::cos(at_zero[i].heading_rad);
-    sy += std::sin(at_zero[i].heading_rad);
+  for (const double h : votes) {
+    sx += std::cos(h);
+    sy += std::sin(h);
   }
-  if (std::hypot(sx, sy) < 1e-6 * static_cast<double>(voters.count())) {
+  if (votes.empty() || std::hypot(sx, sy) < 1e-6 * static_cast<double>(votes.size())) {
     return makeError(ErrorCode::InvalidArgument,
                      "alignment: the heading sensors point in opposite directions; no forward direction");
   }
   return std::atan2(sy, sx);
+}
+
+/// The circular mean, then again without the votes further than `outlier_rad` from it (when any are left).
+Result<double> robustMean(const Votes& votes, double outlier_rad) {
+  auto first = circularMean(votes);
+  if (!first) return first;
+  Votes agreeing;
+  for (const double h : votes) {
+    if (std::abs(wrapAngle(h - *first)) <= outlier_rad) agreeing.push_back(h);
+  }
+  return agreeing.empty() ? first : circularMean(agreeing);
+}
+
+/// The heading of a vector's horizontal part, radians counter-clockwise from east.
+double directionHeading(const Vec3& v) { return std::atan2(v.y(), v.x()); }
+
+/// Each still sensor either side of a measured hinge votes for the body heading that turns the pose's direction of
+/// the hinge axis onto the axis' direction in the world. An axis far from the horizontal (the limb not in the pose)
+/// has no vote. The knees vote only together: one knee's toe-out would turn the whole body; the fingers' splay
+/// about each hand's middle finger averages out within the hand.
+Votes hingeVotes(const StillPose& still, const HingeAxes& hinges, RestPose pose) {
+  constexpr double kMinHorizontal = 0.8;  // cos of 37 deg from the horizontal
+  Votes fingers;
+  std::array<Votes, 2> knees;  // [0] left, [1] right
+  for (std::size_t c = 0; c < kNodeCount; ++c) {
+    const NodeId child = nodeAt(c);
+    const auto axis = Skeleton::hingeAxis(child);
+    if (!hinges.by_child[c] || !axis) continue;
+    const NodeId parent = *parentOf(child);
+    Votes& votes = kindOf(child) == SegmentKind::Phalanx ? fingers : knees[sideOf(child) == Side::Left ? 0 : 1];
+    const std::pair<NodeId, Vec3> sensors[] = {{parent, hinges.by_child[c]->axis_parent_sensor},
+                                               {child, hinges.by_child[c]->axis_child_sensor}};
+    for (const auto& [node, measured] : sensors) {
+      const auto& held = still.nodes[index(node)];
+      if (!held) continue;
+      const Vec3 world = held->q_world_sensor * measured;
+      const Vec3 rest = Skeleton::restOrientation(pose, node) * *axis;  // T-pose frames coincide across the joint
+      if (std::hypot(world.x(), world.y()) < kMinHorizontal * world.norm() ||
+          std::hypot(rest.x(), rest.y()) < kMinHorizontal) {
+        continue;
+      }
+      votes.push_back(wrapAngle(directionHeading(world) - directionHeading(rest)));
+    }
+  }
+  if (!knees[0].empty() && !knees[1].empty()) {
+    for (const Votes& side : knees) fingers.insert(fingers.end(), side.begin(), side.end());
+  }
+  return fingers;
 }
 
 }  // namespace
@@ -125,6 +176,12 @@ Result<StillPose> StillPoseRecorder::finish(const StillnessParams& params, const
   return pose;
 }
 
+std::size_t HingeAxes::count() const {
+  std::size_t n = 0;
+  for (const auto& h : by_child) n += h.has_value() ? 1u : 0u;
+  return n;
+}
+
 NodeMask Alignment::aligned() const {
   NodeMask m;
   for (std::size_t i = 0; i < kNodeCount; ++i) m.set(i, q_segment_sensor[i].has_value());
@@ -137,7 +194,8 @@ std::optional<Quat> Alignment::segmentOrientation(NodeId node, const Quat& q_wor
   return q_world_sensor * m->inverse();
 }
 
-Result<Alignment> align(const StillPose& still, const AlignmentParams& params, const SensorMap* map) {
+Result<Alignment> align(const StillPose& still, const AlignmentParams& params, const SensorMap* map,
+                        const HingeAxes* hinges) {
   const NodeMask present = still.present();
   if (present.none()) return makeError(ErrorCode::InvalidArgument, "alignment: no node has still-pose data");
 
@@ -152,8 +210,15 @@ Result<Alignment> align(const StillPose& still, const AlignmentParams& params, c
     at_zero[i] = splitAboutVertical(implied[i] * Skeleton::restOrientation(params.pose, node).inverse());
   }
 
+  const Votes from_hinges = hinges != nullptr && params.heading_source == HeadingSource::AllSensors
+                                ? hingeVotes(still, *hinges, params.pose)
+                                : Votes{};
   double heading = params.forward_heading_rad;
-  if (params.heading_source != HeadingSource::Given) {
+  if (!from_hinges.empty()) {
+    auto mean = robustMean(from_hinges, params.heading_outlier_rad);
+    if (!mean) return mean.error();
+    heading = *mean;
+  } else if (params.heading_source != HeadingSource::Given) {
     NodeMask sources = present;
     if (params.heading_source == HeadingSource::PelvisAndChest) {
       NodeMask trunk;
@@ -162,27 +227,21 @@ Result<Alignment> align(const StillPose& still, const AlignmentParams& params, c
       }
       if (trunk.any()) sources = trunk;  // gloves only, or legs only: every sensor votes
     }
-    auto mean = circularMeanHeading(at_zero, sources);
+    Votes from_sensors;
+    for (std::size_t i = 0; i < kNodeCount; ++i) {
+      if (sources.test(i)) from_sensors.push_back(at_zero[i].heading_rad);
+    }
+    auto mean = params.heading_source == HeadingSource::AllSensors
+                    ? robustMean(from_sensors, params.heading_outlier_rad)
+                    : circularMean(from_sensors);
     if (!mean) return mean.error();
     heading = *mean;
-    if (params.heading_source == HeadingSource::AllSensors) {
-      NodeMask agreeing;
-      for (std::size_t i = 0; i < kNodeCount; ++i) {
-        if (sources.test(i) && std::abs(wrapAngle(at_zero[i].heading_rad - heading)) <= params.heading_outlier_rad) {
-          agreeing.set(i);
-        }
-      }
-      if (agreeing.any()) {
-        mean = circularMeanHeading(at_zero, agreeing);
-        if (!mean) return mean.error();
-        heading = *mean;
-      }
-    }
   }
 
   Alignment out;
   out.pose = params.pose;
   out.forward_heading_rad = wrapAngle(heading);
+  out.heading_from_hinges = from_hinges.size();
   const Quat q_world_body = bodyToWorld(heading);
   for (std::size_t i = 0; i < kNodeCount; ++i) {
     if (!present.test(i)) continue;

@@ -112,4 +112,12 @@ Quat Skeleton::restRelative(RestPose pose, NodeId node) {
   return restOrientation(pose, *parent).inverse() * restOrientation(pose, node);
 }
 
+std::optional<Vec3> Skeleton::hingeAxis(NodeId node) {
+  if (node == NodeId::LeftShank || node == NodeId::RightShank) return Vec3::UnitY();
+  const auto finger = fingerOf(node);
+  const auto phalanx = phalanxOf(node);
+  if (finger && *finger != Finger::Thumb && phalanx && *phalanx > 0) return Vec3::UnitX();
+  return std::nullopt;
+}
+
 }  // namespace imucap::body

@@ -1,4 +1,5 @@
 #include "imucap/body/alignment.hpp"
+#include "imucap/body/configuration.hpp"
 #include "imucap/body/kinematics.hpp"
 
 #include <gtest/gtest.h>
@@ -234,4 +235,116 @@ TEST(Alignment, RefusesASensorThatDisagrees) {
   a = align(*still, npose);
   ASSERT_FALSE(a);
   EXPECT_NE(a.error().message.find("disagrees with the N-pose"), std::string::npos) << a.error().message;
+}
+
+namespace {
+
+/// The knee axes as the Mag step measures them: the segment's lateral axis in each leg sensor's frame, turned
+/// outwards by `toe_out_deg` (mirrored on the right).
+HingeAxes kneeAxesOf(const std::array<Quat, kNodeCount>& q_segment_sensor, double toe_out_deg = 0.0) {
+  HingeAxes knees;
+  for (const Side side : {Side::Left, Side::Right}) {
+    const NodeId thigh = side == Side::Left ? NodeId::LeftThigh : NodeId::RightThigh;
+    const NodeId shank = side == Side::Left ? NodeId::LeftShank : NodeId::RightShank;
+    const double out = degToRad(side == Side::Left ? toe_out_deg : -toe_out_deg);
+    const Vec3 axis = Quat::fromAxisAngle(Vec3::UnitZ(), out) * Vec3::UnitY();
+    knees.by_child[index(shank)] =
+        MeasuredHinge{q_segment_sensor[index(thigh)].inverse() * axis, q_segment_sensor[index(shank)].inverse() * axis};
+  }
+  return knees;
+}
+
+}  // namespace
+
+TEST(Alignment, KneeAxesGiveTheLegsTheHeadingWhateverTheStraps) {
+  // GIVEN legs only (7 sensors) whose straps all sit turned 10..25 deg the same way about the vertical: their own
+  // headings vote the body 10+ deg off,
+  Rng rng(17);
+  auto truth = mounts(rng, 10.0, 0.0);
+  for (std::size_t i = 0; i < kNodeCount; ++i) {
+    const double turn = degToRad(17.5 + 7.5 * rng.uniform());
+    truth[i] = Quat::fromAxisAngle(Vec3::UnitZ(), turn) * truth[i];
+  }
+  const NodeMask legs = nodesOf(SuitConfiguration::Lower);
+  auto still = holdPose(RestPose::TPose, truth, rng, legs).finish();
+  ASSERT_TRUE(still);
+  auto straps = align(*still);
+  ASSERT_TRUE(straps) << straps.error().describe();
+  EXPECT_GT(std::abs(radToDeg(wrapAngle(straps->forward_heading_rad - kHeading))), 10.0);
+  EXPECT_EQ(straps->heading_from_hinges, 0u);
+
+  // WHEN both knees' hinge axes are known, THEN the heading comes from them: within the pose's jitter, and every
+  // sensor's mounting is then found, turn included.
+  const HingeAxes knees = kneeAxesOf(truth);
+  auto a = align(*still, {}, nullptr, &knees);
+  ASSERT_TRUE(a) << a.error().describe();
+  EXPECT_EQ(a->heading_from_hinges, 4u);
+  EXPECT_LT(std::abs(radToDeg(wrapAngle(a->forward_heading_rad - kHeading))), 0.3);
+  for (std::size_t i = 0; i < kNodeCount; ++i) {
+    if (!legs.test(i)) continue;
+    EXPECT_LT(radToDeg(a->q_segment_sensor[i]->angleTo(truth[i])), 0.3) << nodeName(nodeAt(i));
+  }
+
+  // A symmetric toe-out (both knee axes turned 6 deg outwards, mirrored) cancels between the legs.
+  const HingeAxes toe_out = kneeAxesOf(truth, 6.0);
+  auto splayed = align(*still, {}, nullptr, &toe_out);
+  ASSERT_TRUE(splayed);
+  EXPECT_LT(std::abs(radToDeg(wrapAngle(splayed->forward_heading_rad - kHeading))), 0.3);
+
+  // One knee alone does not decide the heading (its toe-out would be the body's): the straps vote again; nor does
+  // a given heading give way to the knees.
+  HingeAxes one = knees;
+  one.by_child[index(NodeId::RightShank)].reset();
+  auto single = align(*still, {}, nullptr, &one);
+  ASSERT_TRUE(single);
+  EXPECT_EQ(single->heading_from_hinges, 0u);
+  EXPECT_NEAR(single->forward_heading_rad, straps->forward_heading_rad, 1e-12);
+  AlignmentParams given;
+  given.heading_source = HeadingSource::Given;
+  given.forward_heading_rad = kHeading + 0.1;
+  given.max_heading_error_rad = kPi;
+  auto fixed = align(*still, given, nullptr, &knees);
+  ASSERT_TRUE(fixed);
+  EXPECT_NEAR(fixed->forward_heading_rad, kHeading + 0.1, 1e-12);
+}
+
+TEST(Alignment, OneGlovesFingerJointsGiveTheHeading) {
+  // GIVEN the left glove alone, every strap turned 10..25 deg the same way about the vertical,
+  Rng rng(29);
+  auto truth = mounts(rng, 8.0, 0.0);
+  for (auto& q : truth) q = Quat::fromAxisAngle(Vec3::UnitZ(), degToRad(17.5 + 7.5 * rng.uniform())) * q;
+  const NodeMask glove = gloveNodesMask(Side::Left);
+  auto still = holdPose(RestPose::TPose, truth, rng, glove).finish();
+  ASSERT_TRUE(still);
+  auto straps = align(*still);
+  ASSERT_TRUE(straps);
+  EXPECT_GT(std::abs(radToDeg(wrapAngle(straps->forward_heading_rad - kHeading))), 10.0);
+
+  // WHEN the four fingers' middle and end joints have measured axes (forward, +x of their segments),
+  HingeAxes fingers;
+  for (const NodeId child : {NodeId::LeftIndexMiddle, NodeId::LeftIndexDistal, NodeId::LeftMiddleMiddle,
+                             NodeId::LeftMiddleDistal, NodeId::LeftRingMiddle, NodeId::LeftRingDistal,
+                             NodeId::LeftLittleMiddle, NodeId::LeftLittleDistal}) {
+    ASSERT_TRUE(Skeleton::hingeAxis(child)) << nodeName(child);
+    const NodeId parent = *parentOf(child);
+    fingers.by_child[index(child)] =
+        MeasuredHinge{truth[index(parent)].inverse() * Vec3::UnitX(), truth[index(child)].inverse() * Vec3::UnitX()};
+  }
+  // THEN they give the heading (two votes a joint), in the N-pose too, where the fingers point down.
+  auto a = align(*still, {}, nullptr, &fingers);
+  ASSERT_TRUE(a) << a.error().describe();
+  EXPECT_EQ(a->heading_from_hinges, 16u);
+  EXPECT_LT(std::abs(radToDeg(wrapAngle(a->forward_heading_rad - kHeading))), 0.3);
+  auto n_still = holdPose(RestPose::NPose, truth, rng, glove).finish();
+  ASSERT_TRUE(n_still);
+  AlignmentParams n_pose;
+  n_pose.pose = RestPose::NPose;
+  auto n = align(*n_still, n_pose, nullptr, &fingers);
+  ASSERT_TRUE(n) << n.error().describe();
+  EXPECT_EQ(n->heading_from_hinges, 16u);
+  EXPECT_LT(std::abs(radToDeg(wrapAngle(n->forward_heading_rad - kHeading))), 0.3);
+  // The thumb and the knuckles are not hinges here: they spread as well as bend.
+  EXPECT_FALSE(Skeleton::hingeAxis(NodeId::LeftThumbDistal));
+  EXPECT_FALSE(Skeleton::hingeAxis(NodeId::LeftIndexProximal));
+  EXPECT_FALSE(Skeleton::hingeAxis(NodeId::LeftForearm));
 }

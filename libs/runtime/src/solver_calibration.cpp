@@ -207,6 +207,54 @@ void CalibrationRun::fitSensitivity(std::size_t c, std::span<const fusion::Timed
   tally.largest = std::max(tally.largest, (fit->matrix - Mat3::Identity()).cwiseAbs().maxCoeff());
 }
 
+body::HingeAxes CalibrationRun::fitHinges(
+    const SolverParams& params, std::span<const std::pair<std::size_t, fusion::SensorCalibration>> calibrated,
+    HingeTally& tally) const {
+  auto calibrationOf = [&](body::NodeId node) -> const std::pair<std::size_t, fusion::SensorCalibration>* {
+    for (const auto& entry : calibrated) {
+      if (node_of_channel_[entry.first] == static_cast<std::int8_t>(body::index(node))) return &entry;
+    }
+    return nullptr;
+  };
+  body::HingeAxes hinges;
+  std::vector<Vec3> parent_rates;
+  std::vector<Vec3> child_rates;
+  const auto& nominal = params.alignment.q_segment_sensor_nominal;
+  for (std::size_t c = 0; c < kNodeCount; ++c) {
+    const body::NodeId child = body::nodeAt(c);
+    const auto axis = body::Skeleton::hingeAxis(child);
+    if (!axis) continue;
+    const body::NodeId parent = *body::parentOf(child);
+    const auto* p = calibrationOf(parent);
+    const auto* k = calibrationOf(child);
+    if (p == nullptr || k == nullptr) continue;
+    // The two rates of each frame that carried both sensors (a frame's samples share its suit time exactly).
+    parent_rates.clear();
+    child_rates.clear();
+    const std::span<const KeptSample> a = kept_[p->first];
+    const std::span<const KeptSample> b = kept_[k->first];
+    for (std::size_t i = 0, j = 0; i < a.size() && j < b.size();) {
+      if (a[i].t_s < b[j].t_s) {
+        ++i;
+      } else if (b[j].t_s < a[i].t_s) {
+        ++j;
+      } else {
+        parent_rates.push_back(p->second.apply(a[i++].sample()).gyr_rad_s);
+        child_rates.push_back(k->second.apply(b[j++].sample()).gyr_rad_s);
+      }
+    }
+    auto fit = body::fitHingeAxis(parent_rates, child_rates, nominal[body::index(parent)].inverse() * *axis,
+                                  nominal[c].inverse() * *axis, params.hinge_axes);
+    if (!fit) {
+      if (tally.refused++ == 0) tally.first_refusal = fmt::format("{}: {}", body::nodeName(child), fit.error().message);
+      continue;
+    }
+    hinges.by_child[c] = body::MeasuredHinge{fit->axis_parent_sensor, fit->axis_child_sensor};
+    ++(body::kindOf(child) == body::SegmentKind::Phalanx ? tally.fingers : tally.knees);
+  }
+  return hinges;
+}
+
 std::optional<CalibrationRun::Outcome> CalibrationRun::finishMag(
     const SolverParams& params, const std::array<fusion::SensorCalibration, kNodeCount>& current) {
   Outcome outcome;
@@ -256,9 +304,19 @@ std::optional<CalibrationRun::Outcome> CalibrationRun::finishMag(
                             100.0 * sensitivity.largest);
     if (sensitivity.refused > 0) gyro_note += fmt::format(", kept on {}: {}", sensitivity.refused, sensitivity.first_refusal);
   }
+  std::string hinge_note;
+  hinges_ = {};
+  if (params.fit_hinge_axes) {
+    HingeTally hinges;
+    hinges_ = fitHinges(params, outcome.channels, hinges);
+    if (hinges.knees + hinges.fingers > 0) {
+      hinge_note = fmt::format("; hinge axes of {} knee(s), {} finger joint(s)", hinges.knees, hinges.fingers);
+    }
+    if (hinges.refused > 0) hinge_note += fmt::format("; {} not fitted ({})", hinges.refused, hinges.first_refusal);
+  }
   outcome.rerun_filters = true;
-  succeed(fmt::format("Mag done: {} sensors calibrated (worst residual {:.1f} %){}", outcome.channels.size(),
-                      100.0 * worst_residual, gyro_note));
+  succeed(fmt::format("Mag done: {} sensors calibrated (worst residual {:.1f} %){}{}", outcome.channels.size(),
+                      100.0 * worst_residual, gyro_note, hinge_note));
   return outcome;
 }
 
@@ -277,15 +335,17 @@ std::optional<CalibrationRun::Outcome> CalibrationRun::finishPose(const SolverPa
   ap.pose = step_ == CalibrationStep::TPose ? body::RestPose::TPose : body::RestPose::NPose;
   // A 6-axis sensor's heading is wherever its filter started: only its tilt can be checked against the pose.
   if (headless_.any()) ap.max_heading_error_rad = kPi;
-  auto alignment = body::align(*still, ap, &params.sensor_map);
+  auto alignment = body::align(*still, ap, &params.sensor_map, &hinges_);
   if (!alignment) {
     fail(fmt::format("{} failed: {}", pose_name, alignment.error().message));
     return std::nullopt;
   }
   Outcome outcome;
   const std::size_t aligned = alignment->aligned().count();
+  const std::size_t hinge_votes = alignment->heading_from_hinges;
   outcome.alignment = std::move(*alignment);
-  succeed(fmt::format("{} done: {} sensors aligned", pose_name, aligned));
+  succeed(fmt::format("{} done: {} sensors aligned{}", pose_name, aligned,
+                      hinge_votes > 0 ? fmt::format(", heading from {} hinge axes", hinge_votes) : std::string()));
   return outcome;
 }
 

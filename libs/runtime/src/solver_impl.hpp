@@ -94,6 +94,17 @@ class CalibrationRun {
   std::optional<Outcome> finishMag(const SolverParams& params,
                                    const std::array<fusion::SensorCalibration, kNodeCount>& current);
   std::optional<Outcome> finishPose(const SolverParams& params);
+  struct HingeTally {
+    std::size_t knees = 0;
+    std::size_t fingers = 0;
+    std::size_t refused = 0;
+    std::string first_refusal;
+  };
+  /// The Mag step's hinge axes (body::Skeleton::hingeAxis): each hinge whose two sensors both delivered samples,
+  /// from their rates in the same frames, calibrated with the step's new calibrations (`calibrated`, by channel).
+  body::HingeAxes fitHinges(const SolverParams& params,
+                            std::span<const std::pair<std::size_t, fusion::SensorCalibration>> calibrated,
+                            HingeTally& tally) const;
   void fail(std::string_view message);
   void succeed(std::string_view message);
   struct SensitivityTally {
@@ -121,6 +132,7 @@ class CalibrationRun {
   std::array<std::int8_t, kNodeCount> node_of_channel_{};            ///< as seen during the step
   body::StillPoseRecorder pose_;
   body::NodeMask headless_;  ///< pose steps: nodes whose heading is free (6-axis), not checked against the body's
+  body::HingeAxes hinges_;   ///< from the last Mag step, for the pose steps after it
 };
 
 class SolverImpl final : public Solver {

@@ -242,6 +242,12 @@ void fields(P& p, V&& v) {
     v("min_windows", p.min_windows);
     v("max_correction", p.max_correction);
     v("iterations", p.iterations);
+  } else if constexpr (std::is_same_v<T, body::HingeAxisParams>) {
+    v("min_rate_rad_s", p.min_rate_rad_s);
+    v("min_flexion_rate_rad_s", p.min_flexion_rate_rad_s);
+    v("max_relative_residual", p.max_relative_residual);
+    v("min_samples", p.min_samples);
+    v("max_iterations", p.max_iterations);
   } else if constexpr (std::is_same_v<T, interact::GestureFilterParams>) {
     v("hold_s", p.hold_s);
     v("enter_ratio", p.enter_ratio);
@@ -322,6 +328,7 @@ void fields(P& p, V&& v) {
   } else if constexpr (std::is_same_v<T, body::Alignment>) {
     v("pose", p.pose);
     v("forward_heading_rad", p.forward_heading_rad);
+    v("heading_from_hinges", p.heading_from_hinges);
   } else {
     static_assert(sizeof(T) == 0, "no field list for this type");
   }
@@ -466,6 +473,8 @@ std::string toJson(const SolverParams& p) {
   j["mag_fit"] = toObject(p.mag_fit);
   j["fit_gyro_sensitivity"] = p.fit_gyro_sensitivity;
   j["gyro_sensitivity"] = toObject(p.gyro_sensitivity);
+  j["fit_hinge_axes"] = p.fit_hinge_axes;
+  j["hinge_axes"] = toObject(p.hinge_axes);
   j["stillness"] = toObject(p.stillness);
   j["use_uncalibrated_mag"] = p.use_uncalibrated_mag;
   return j.dump();
@@ -525,6 +534,8 @@ Result<SolverParams> solverParamsFromJson(std::string_view text) {
     if (j.contains("gyro_sensitivity")) {
       fromObject(j.at("gyro_sensitivity"), p.gyro_sensitivity, "solver.gyro_sensitivity");
     }
+    top("fit_hinge_axes", p.fit_hinge_axes);
+    if (j.contains("hinge_axes")) fromObject(j.at("hinge_axes"), p.hinge_axes, "solver.hinge_axes");
     if (j.contains("stillness")) fromObject(j.at("stillness"), p.stillness, "solver.stillness");
     top("use_uncalibrated_mag", p.use_uncalibrated_mag);
   } catch (const FieldError& e) {

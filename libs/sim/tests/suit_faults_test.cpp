@@ -45,12 +45,14 @@ struct HostTally {
 class SuitFaults : public SuitFixture {
  protected:
   /// Streams at 1000 Hz for `duration`, stops, and tallies every datagram.
-  HostTally streamAndTally(Duration duration) {
+  /// Streams at 1000 Hz until the suit has generated `frames` frames (a starved suit, e.g. in a sanitizer build,
+  /// takes longer; at most 20 s), then stops and takes what is still on the way.
+  HostTally streamAndTally(std::uint64_t frames) {
     HostTally t;
     EXPECT_TRUE(acked(protocol::SetSampleRate{1, 1000}, 1));
     EXPECT_TRUE(acked(protocol::StartStream{2}, 2));
-    const SteadyTime end = TestHost::now() + duration;
-    while (TestHost::now() < end) {
+    const SteadyTime end = TestHost::now() + std::chrono::seconds(20);
+    while (TestHost::now() < end && suit->counters().frames_generated < frames) {
       if (auto d = host.receiveDatagram(std::chrono::milliseconds(100))) t.take(*d);
     }
     EXPECT_TRUE(acked(protocol::StopStream{3}, 3));
@@ -63,9 +65,9 @@ TEST_F(SuitFaults, LostFramesAddUpWithTheSuitsCount) {
   SuitParams p = baseParams();
   p.faults.loss = 0.1;
   ASSERT_TRUE(startAndClaim(p));
-  const HostTally t = streamAndTally(std::chrono::milliseconds(500));
+  const HostTally t = streamAndTally(500);
   const SuitCounters c = suit->counters();
-  ASSERT_GT(c.frames_generated, 100u);
+  ASSERT_GE(c.frames_generated, 500u);
   EXPECT_GT(c.frames_dropped, 0u);
   EXPECT_EQ(t.distinct.size() + c.frames_dropped, c.frames_generated);
   EXPECT_EQ(t.datagrams, c.datagrams_sent);
@@ -81,9 +83,9 @@ TEST_F(SuitFaults, EveryFaultIsCountedExactly) {
   p.faults.duplicate = 0.05;
   p.faults.corrupt = 0.05;
   ASSERT_TRUE(startAndClaim(p));
-  const HostTally t = streamAndTally(std::chrono::milliseconds(600));
+  const HostTally t = streamAndTally(600);
   const SuitCounters c = suit->counters();
-  ASSERT_GT(c.frames_generated, 100u);
+  ASSERT_GE(c.frames_generated, 600u);
   EXPECT_GT(c.frames_dropped, 0u);
   EXPECT_GT(c.frames_reordered, 0u);
   EXPECT_GT(c.frames_duplicated, 0u);
@@ -102,9 +104,9 @@ TEST_F(SuitFaults, BurstLossDropsRunsOfFramesAndCountsEachOne) {
   p.faults.burst = 0.01;
   p.faults.burst_frames = 20.0;
   ASSERT_TRUE(startAndClaim(p));
-  const HostTally t = streamAndTally(std::chrono::milliseconds(800));
+  const HostTally t = streamAndTally(800);
   const SuitCounters c = suit->counters();
-  ASSERT_GT(c.frames_generated, 300u);
+  ASSERT_GE(c.frames_generated, 800u);
   ASSERT_GT(c.frames_dropped, 0u);
   EXPECT_EQ(t.distinct.size() + c.frames_dropped, c.frames_generated);
   EXPECT_EQ(t.datagrams, c.datagrams_sent);

@@ -4,7 +4,8 @@
 // 1. While the performer holds the pose, feed every node's fused orientation (q_world_sensor) and gyro reading to
 //    a StillPoseRecorder. finish() averages each node's orientations (quaternion mean, Markley et al. 2007) and
 //    refuses a node that moved (gyro peak or orientation spread above the limits).
-// 2. align() finds the body's forward heading (from the pelvis and chest, or given) and returns, for every node
+// 2. align() finds the body's forward heading (from the hinge joints' axes when measured, else from the sensors'
+//    own headings, or given) and returns, for every node
 //    with a sensor, q_segment_sensor = (q_world_body * q_body_segment_rest)^-1 * q_world_sensor: the sensor's
 //    orientation on its segment, with all headings brought to the body's forward direction. It refuses a sensor
 //    whose implied segment orientation disagrees with the pose or with the body's heading.
@@ -64,8 +65,10 @@ class StillPoseRecorder {
 };
 
 enum class HeadingSource : std::uint8_t {
-  /// The circular mean heading of every present sensor, again without those further than
-  /// AlignmentParams::heading_outlier_rad from the first mean: each strap's own turn averages out.
+  /// From the hinge joints' axes (HingeAxes: both knees, fingers) when measured: the axes are the body's, so no
+  /// strap's turn on its segment enters; a symmetric toe-out cancels between the knees (one knee alone does not
+  /// vote), the fingers' splay within each hand. Otherwise the circular mean heading of every present sensor. Either
+  /// way taken again without the votes further than AlignmentParams::heading_outlier_rad from the first mean.
   AllSensors,
   PelvisAndChest,  ///< the mean heading of the pelvis and chest (whichever have sensors; else all sensors)
   Given,           ///< AlignmentParams::forward_heading_rad
@@ -87,9 +90,23 @@ struct AlignmentParams {
   double heading_outlier_rad = degToRad(20.0);
 };
 
+/// A hinge joint's axis measured in the frames of the sensors either side of it (hinge_axis.hpp).
+struct MeasuredHinge {
+  Vec3 axis_parent_sensor = Vec3::UnitY();  ///< unit, pointing as Skeleton::hingeAxis does through the mounting
+  Vec3 axis_child_sensor = Vec3::UnitY();
+};
+/// The hinge axes measured from the body's motion, by the joint's child node (Skeleton::hingeAxis names them).
+struct HingeAxes {
+  std::array<std::optional<MeasuredHinge>, kNodeCount> by_child{};
+  std::size_t count() const;
+};
+
 struct Alignment {
   RestPose pose = RestPose::TPose;
   double forward_heading_rad = 0.0;  ///< the body's heading during the pose
+  /// Votes of hinge axes (two per joint, one per sensor) the heading came from; 0: from the sensors' own headings,
+  /// or given.
+  std::size_t heading_from_hinges = 0;
   std::array<std::optional<Quat>, kNodeCount> q_segment_sensor{};  ///< set for every aligned node
   std::array<double, kNodeCount> tilt_error_rad{};     ///< per node, vs the nominal mounting (diagnostics)
   std::array<double, kNodeCount> heading_error_rad{};  ///< per node, vs the forward heading (diagnostics)
@@ -99,8 +116,10 @@ struct Alignment {
   std::optional<Quat> segmentOrientation(NodeId node, const Quat& q_world_sensor) const;
 };
 
-/// Computes every present node's sensor-to-segment rotation from a still pose. Errors (InvalidArgument) name the
-/// node, its channel (when `map` is given), the measured angle and the limit.
-Result<Alignment> align(const StillPose& still, const AlignmentParams& params = {}, const SensorMap* map = nullptr);
+/// Computes every present node's sensor-to-segment rotation from a still pose (and, for the heading, the hinge
+/// axes when given). Errors (InvalidArgument) name the node, its channel (when `map` is given), the measured angle and
+/// the limit.
+Result<Alignment> align(const StillPose& still, const AlignmentParams& params = {}, const SensorMap* map = nullptr,
+                        const HingeAxes* hinges = nullptr);
 
 }  // namespace imucap::body

@@ -55,6 +55,11 @@ class Skeleton {
   static Quat restOrientation(RestPose pose, NodeId node);
   /// Rest orientation of a node relative to its parent: restOrientation(parent)^-1 * restOrientation(node).
   static Quat restRelative(RestPose pose, NodeId node);
+  /// The axis of the joint between `node` and its parent when that joint is a hinge, as a unit vector of the
+  /// T-pose segment frames (where the parent's and the node's coincide): the knees (node: a shank) about +y (to the
+  /// left), the middle and end joints of the index to little fingers (node: their middle or distal phalanx) about
+  /// +x (forward). Empty for every other joint (ball joints, the thumb, the knuckles, which also spread).
+  static std::optional<Vec3> hingeAxis(NodeId node);
 
  private:
   BodyProfile profile_;

@@ -8,6 +8,7 @@
 // solves to the same result bit for bit.
 
 #include "imucap/body/alignment.hpp"
+#include "imucap/body/hinge_axis.hpp"
 #include "imucap/body/floor_contact.hpp"
 #include "imucap/body/kinematics.hpp"
 #include "imucap/body/profile.hpp"
@@ -66,6 +67,12 @@ struct SolverParams {
   /// turning during the moves. A sensor whose fit is refused keeps its matrix (the step still succeeds).
   bool fit_gyro_sensitivity = true;
   fusion::GyroSensitivityParams gyro_sensitivity;
+  /// Mag step: also fit the axis of each hinge joint (knees, the fingers' middle and end joints:
+  /// body::Skeleton::hingeAxis) in the frames of its two sensors from the moves (body/hinge_axis.hpp); a pose step
+  /// afterwards takes the body's heading from them (body::HeadingSource::AllSensors). A joint whose fit is refused
+  /// has no axis (the step still succeeds).
+  bool fit_hinge_axes = true;
+  body::HingeAxisParams hinge_axes;
   body::StillnessParams stillness;          ///< TPose/NPose step: how still the pose must be held
   /// false (default): a channel's magnetometer is used (9-axis) only once it has a hard/soft-iron calibration;
   /// before that it runs 6-axis, since an uncalibrated field (hundreds of uT of hard iron) gives a wrong heading.
