@@ -3,11 +3,20 @@
 add_library(imucap_build_flags INTERFACE)
 add_library(imucap::build_flags ALIAS imucap_build_flags)
 
+# With ThreadSanitizer, GCC warns that the tool does not model std::atomic_thread_fence (Asio's executors use it),
+# and the instrumentation changes what it inlines so that it sees a "potential null pointer dereference" inside
+# libstdc++'s std::string as CLI11 uses it. Both are about the tool, not our code: that build leaves them out, every
+# other build keeps -Wnull-dereference.
+set(imucap_null_dereference -Wnull-dereference)
+if(IMUCAP_SANITIZE MATCHES "thread" AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  set(imucap_null_dereference -Wno-tsan)
+endif()
+
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   target_compile_options(imucap_build_flags INTERFACE
     -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wsign-conversion
     -Wnon-virtual-dtor -Wold-style-cast -Wcast-align -Wunused -Woverloaded-virtual
-    -Wnull-dereference -Wdouble-promotion -Wformat=2 -Wimplicit-fallthrough)
+    ${imucap_null_dereference} -Wdouble-promotion -Wformat=2 -Wimplicit-fallthrough)
   if(IMUCAP_WERROR)
     target_compile_options(imucap_build_flags INTERFACE -Werror)
   endif()
