@@ -176,12 +176,6 @@ Result<StillPose> StillPoseRecorder::finish(const StillnessParams& params, const
   return pose;
 }
 
-std::size_t HingeAxes::count() const {
-  std::size_t n = 0;
-  for (const auto& h : by_child) n += h.has_value() ? 1u : 0u;
-  return n;
-}
-
 NodeMask Alignment::aligned() const {
   NodeMask m;
   for (std::size_t i = 0; i < kNodeCount; ++i) m.set(i, q_segment_sensor[i].has_value());

@@ -98,7 +98,6 @@ struct MeasuredHinge {
 /// The hinge axes measured from the body's motion, by the joint's child node (Skeleton::hingeAxis names them).
 struct HingeAxes {
   std::array<std::optional<MeasuredHinge>, kNodeCount> by_child{};
-  std::size_t count() const;
 };
 
 struct Alignment {
