@@ -86,7 +86,7 @@ Votes hingeVotes(const StillPose& still, const HingeAxes& hinges, RestPose pose)
                                                {child, hinges.by_child[c]->axis_child_sensor}};
     for (const auto& [node, measured] : sensors) {
       const auto& held = still.nodes[index(node)];
-      if (!held) continue;
+      if (!held || !held->heading_known) continue;
       const Vec3 world = held->q_world_sensor * measured;
       const Vec3 rest = Skeleton::restOrientation(pose, node) * *axis;  // T-pose frames coincide across the joint
       if (std::hypot(world.x(), world.y()) < kMinHorizontal * world.norm() ||
@@ -221,6 +221,9 @@ Result<Alignment> align(const StillPose& still, const AlignmentParams& params, c
       }
       if (trunk.any()) sources = trunk;  // gloves only, or legs only: every sensor votes
     }
+    NodeMask known;
+    for (std::size_t i = 0; i < kNodeCount; ++i) known.set(i, sources.test(i) && still.nodes[i]->heading_known);
+    if (known.any()) sources = known;  // a suit of 6-axis sensors only: the heading is arbitrary anyway
     Votes from_sensors;
     for (std::size_t i = 0; i < kNodeCount; ++i) {
       if (sources.test(i)) from_sensors.push_back(at_zero[i].heading_rad);
@@ -251,7 +254,7 @@ Result<Alignment> align(const StillPose& still, const AlignmentParams& params, c
                            " from the pose (limit " + deg(params.max_tilt_error_rad) +
                            "). Check the pose, and that the sensor sits on that segment the right way round");
     }
-    if (std::abs(err.heading_rad) > params.max_heading_error_rad) {
+    if (still.nodes[i]->heading_known && std::abs(err.heading_rad) > params.max_heading_error_rad) {
       return makeError(ErrorCode::InvalidArgument,
                        "alignment: the sensor on " + nodeLabel(node, map) + " points " +
                            deg(std::abs(err.heading_rad)) + " away from the body's forward heading (limit " +

@@ -348,3 +348,35 @@ TEST(Alignment, OneGlovesFingerJointsGiveTheHeading) {
   EXPECT_FALSE(Skeleton::hingeAxis(NodeId::LeftIndexProximal));
   EXPECT_FALSE(Skeleton::hingeAxis(NodeId::LeftForearm));
 }
+
+TEST(Alignment, ASensorWithoutAHeadingNeitherVotesNorIsChecked) {
+  // GIVEN a suit whose left thigh sensor has no magnetometer calibration: its filter's heading is wherever it
+  // started, here 70 deg off,
+  Rng rng(31);
+  auto truth = mounts(rng, 5.0, 5.0);
+  truth[index(NodeId::LeftThigh)] = Quat::fromAxisAngle(Vec3::UnitZ(), degToRad(70.0)) * truth[index(NodeId::LeftThigh)];
+  auto still = holdPose(RestPose::TPose, truth, rng).finish();
+  ASSERT_TRUE(still);
+  ASSERT_FALSE(align(*still));  // as a 9-axis sensor it "points 70 deg away"
+  still->nodes[index(NodeId::LeftThigh)]->heading_known = false;
+
+  // WHEN the suit is aligned, THEN the sensor is aligned on its tilt alone, and the body's heading is the one the
+  // other sensors give without it.
+  auto a = align(*still);
+  ASSERT_TRUE(a) << a.error().describe();
+  StillPose without = *still;
+  without.nodes[index(NodeId::LeftThigh)].reset();
+  auto others = align(without);
+  ASSERT_TRUE(others);
+  EXPECT_NEAR(a->forward_heading_rad, others->forward_heading_rad, 1e-12);
+  EXPECT_LT(std::abs(radToDeg(wrapAngle(a->forward_heading_rad - kHeading))), 3.0);
+  EXPECT_TRUE(a->q_segment_sensor[index(NodeId::LeftThigh)].has_value());
+  EXPECT_LT(radToDeg(a->tilt_error_rad[index(NodeId::LeftThigh)]), 10.0);
+
+  // Its hinge axis does not vote either: the left knee keeps the shank's vote only.
+  const HingeAxes knees = kneeAxesOf(truth);
+  auto hinged = align(*still, {}, nullptr, &knees);
+  ASSERT_TRUE(hinged) << hinged.error().describe();
+  EXPECT_EQ(hinged->heading_from_hinges, 3u);
+  EXPECT_LT(std::abs(radToDeg(wrapAngle(hinged->forward_heading_rad - kHeading))), 0.3);
+}

@@ -334,7 +334,9 @@ std::optional<CalibrationRun::Outcome> CalibrationRun::finishPose(const SolverPa
   body::AlignmentParams ap = params.alignment;
   ap.pose = step_ == CalibrationStep::TPose ? body::RestPose::TPose : body::RestPose::NPose;
   // A 6-axis sensor's heading is wherever its filter started: only its tilt can be checked against the pose.
-  if (headless_.any()) ap.max_heading_error_rad = kPi;
+  for (std::size_t i = 0; i < kNodeCount; ++i) {
+    if (headless_.test(i) && still->nodes[i]) still->nodes[i]->heading_known = false;
+  }
   auto alignment = body::align(*still, ap, &params.sensor_map, &hinges_);
   if (!alignment) {
     fail(fmt::format("{} failed: {}", pose_name, alignment.error().message));

@@ -41,6 +41,9 @@ struct NodeStill {
   double spread_rad = 0.0;  ///< largest angle of a sample from the mean
   double peak_gyro_rad_s = 0.0;
   std::size_t samples = 0;
+  /// False for a sensor whose heading is wherever its filter started (6-axis, no magnetometer calibration): it
+  /// neither votes for the body's heading nor is checked against it; only its tilt is.
+  bool heading_known = true;
 };
 
 struct StillPose {
