@@ -5,11 +5,13 @@ add_library(imucap::build_flags ALIAS imucap_build_flags)
 
 # With ThreadSanitizer, GCC warns that the tool does not model std::atomic_thread_fence (Asio's executors use it),
 # and the instrumentation changes what it inlines so that it sees a "potential null pointer dereference" inside
-# libstdc++'s std::string as CLI11 uses it. Both are about the tool, not our code: that build leaves them out, every
-# other build keeps -Wnull-dereference.
+# libstdc++'s std::string as CLI11 uses it. The tsan preset builds at -O1 (a third faster to compile than -O2),
+# where GCC 12's flow analysis reports a std::optional that is tested before each use as "maybe uninitialized".
+# All three are about the tool and that optimisation level, not our code: that build leaves them out, every other
+# build keeps -Wnull-dereference and -Wmaybe-uninitialized.
 set(imucap_null_dereference -Wnull-dereference)
 if(IMUCAP_SANITIZE MATCHES "thread" AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
-  set(imucap_null_dereference -Wno-tsan)
+  set(imucap_null_dereference -Wno-tsan -Wno-maybe-uninitialized)
 endif()
 
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
@@ -20,6 +22,14 @@ if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   if(IMUCAP_WERROR)
     target_compile_options(imucap_build_flags INTERFACE -Werror)
   endif()
+endif()
+
+# The address and undefined-behaviour sanitizers build at -O0 (asan preset) with a check on every access: the
+# tests that run a whole calibration routine against the clock, or a browser against a real-time demo, fall
+# behind there. IMUCAP_SLOW_BUILD leaves those tests out; the optimised builds and ThreadSanitizer's (-O1) run them.
+set(IMUCAP_SLOW_BUILD OFF)
+if(IMUCAP_SANITIZE MATCHES "address|undefined")
+  set(IMUCAP_SLOW_BUILD ON)
 endif()
 
 if(IMUCAP_SANITIZE)

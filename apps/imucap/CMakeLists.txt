@@ -38,10 +38,10 @@ if(TARGET cli_tests)
   add_dependencies(cli_tests imucap_cli)
 endif()
 
-# Suit configurations end to end through the evaluation's path (sim_eval.cpp, in process). Accuracy checks:
-# optimised builds only (each runs the whole calibration routine and scores it; minutes under the sanitizers,
-# whose checks the solver's own tests and the CLI tests already give these paths).
-if(TARGET imucap::runtime AND NOT IMUCAP_SANITIZE)
+# Suit configurations end to end through the evaluation's path (sim_eval.cpp, in process). Accuracy checks: not in
+# the -O0 sanitizer build (each runs the whole calibration routine and scores it; minutes there, where the solver's
+# own tests and the CLI tests give these paths their checks).
+if(TARGET imucap::runtime AND NOT IMUCAP_SLOW_BUILD)
   imucap_add_test(sim_eval_tests SOURCES tests/sim_eval_config_test.cpp sim_eval.cpp
                   DEPS imucap::runtime imucap::sim LABELS sim TIMEOUT 600)
   if(TARGET sim_eval_tests)
@@ -52,7 +52,7 @@ if(TARGET imucap::runtime AND NOT IMUCAP_SANITIZE)
 endif()
 
 # The accuracy targets on the shared walk clip (docs/body.md), two seeds of mountings and sensor errors.
-if(IMUCAP_BUILD_TESTS AND NOT IMUCAP_SANITIZE AND TARGET imucap::runtime
+if(IMUCAP_BUILD_TESTS AND NOT IMUCAP_SLOW_BUILD AND TARGET imucap::runtime
    AND EXISTS ${CMAKE_SOURCE_DIR}/../shared/data/motion/cmu_01_01_walk.bvh)
   foreach(seed 1 2)
     add_test(NAME eval_sim_walk_seed${seed}

@@ -44,9 +44,9 @@ imucap_add_test(runtime_solver_tests
     tests/hand_placement_test.cpp
   DEPS imucap::runtime imucap::sim LABELS runtime)
 # Gaps in the data against a solver that saw none: two solvers through the whole calibration routine per test, so
-# optimised builds only (six minutes each under the sanitizers, whose checks the solver's own tests give the same
-# paths).
-if(NOT IMUCAP_SANITIZE)
+# not in the -O0 sanitizer build (six minutes each there, where the solver's own tests give the same paths their
+# checks).
+if(NOT IMUCAP_SLOW_BUILD)
   imucap_add_test(runtime_gap_tests SOURCES tests/data_gap_test.cpp DEPS imucap::runtime imucap::sim LABELS runtime)
 endif()
 if(TARGET runtime_solver_tests)

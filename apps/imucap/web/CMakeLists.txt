@@ -66,18 +66,18 @@ if(TARGET imucap_cli AND "src/session.cpp" IN_LIST runtime_sources)
   imucap_add_test(demo_tests SOURCES tests/demo_test.cpp DEPS imucap::web imucap::sim LABELS web TIMEOUT 400)
   if(TARGET demo_tests)
     target_compile_definitions(demo_tests PRIVATE IMUCAP_CLI_PATH="$<TARGET_FILE:imucap_cli>")
-    if(IMUCAP_SANITIZE)
-      target_compile_definitions(demo_tests PRIVATE IMUCAP_SANITIZED)
+    if(IMUCAP_SLOW_BUILD)
+      target_compile_definitions(demo_tests PRIVATE IMUCAP_SLOW_BUILD)
     endif()
     target_include_directories(demo_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../tests)
     add_dependencies(demo_tests imucap_cli)
   endif()
   # The viewer in headless Chromium against `imucap demo` (docs/viewer.md, "Tests"): skipped (exit 77) without
   # Chromium or node. It keeps one core busy drawing in software and runs two demos in real time, so it takes both
-  # of ctest's slots. Optimised builds only: under the sanitizers the demo's solver falls seconds behind the suit
-  # (the magnetometer step's end alone takes about 15 s there, and the step fails); the server and page paths it
-  # drives are checked there by web_server_tests, web_session_tests and demo_tests.
-  if(IMUCAP_BUILD_TESTS AND NOT IMUCAP_SANITIZE)
+  # of ctest's slots. Not in the -O0 sanitizer build: there the demo's solver falls seconds behind the suit
+  # (the magnetometer step's end alone takes about 15 s, and the step fails); the server and page paths it drives
+  # are checked there by web_server_tests, web_session_tests and demo_tests.
+  if(IMUCAP_BUILD_TESTS AND NOT IMUCAP_SLOW_BUILD)
     if(TARGET imucap_viewer)
       add_test(NAME viewer_browser
         COMMAND ${IMUCAP_NODE} ${IMUCAP_VIEWER_SOURCE_DIR}/test/browser_test.mjs --imucap $<TARGET_FILE:imucap_cli>

@@ -119,10 +119,10 @@ class DemoFixture : public ::testing::Test {
 };
 
 TEST_F(DemoFixture, CalibratesItselfWhenARecordingStartsDuringTheRoutine) {
-#ifdef IMUCAP_SANITIZED
-  // The demo's solver runs behind the suit under the sanitizers (the magnetometer step's end alone takes about 15 s
-  // there, and the step fails); the calibration routine is checked in optimised builds.
-  GTEST_SKIP() << "the calibration routine in real time is checked in optimised builds only";
+#ifdef IMUCAP_SLOW_BUILD
+  // The demo's solver runs behind the suit under the address sanitizer at -O0 (the magnetometer step's end alone
+  // takes about 15 s there, and the step fails); the calibration routine is checked in the other builds.
+  GTEST_SKIP() << "the calibration routine in real time is not checked in the -O0 sanitizer build";
 #endif
   const std::uint16_t port = startDemo({});
   ASSERT_NE(port, 0) << demoOutput();
