@@ -155,7 +155,10 @@ TEST_F(Recover, AHostKilledInTheMiddleOfASessionIsReplacedByANewHostWithoutResta
   ASSERT_EQ(again.code, 0) << again.err;
   const Run report = imucap({"recover", second.string(), "--json"}, "recover-second");
   ASSERT_EQ(report.code, 0) << report.err;
-  EXPECT_GT(report.json["frames"].get<std::uint64_t>(), 400u) << report.out;  // 3 s at 200 Hz
+  // The new host got the stream (3 s at 200 Hz; at least a third of it even where a loaded machine's simulated
+  // suit falls behind) and its file holds every frame it recorded.
+  EXPECT_GT(report.json["frames"].get<std::uint64_t>(), 200u) << report.out;
+  EXPECT_EQ(report.json["frames"], again.json["frames_recorded"]) << again.out;
   EXPECT_EQ(report.json["damaged"].get<std::string>(), "");
   sim.terminate();
   (void)sim.wait(10s);

@@ -97,25 +97,13 @@ class DemoFixture : public ::testing::Test {
     return false;
   }
 
-  nlohmann::json command(WsClient& client, nlohmann::json request) {
-    request["id"] = ++next_id_;
-    client.sendText(request.dump());
-    for (int i = 0; i < 10000; ++i) {
-      auto m = client.read();
-      if (!m) break;
-      if (m->binary) continue;
-      auto json = nlohmann::json::parse(m->data);
-      if (json["type"] == "reply" && json["id"] == next_id_) return json;
-    }
-    return {};
-  }
+  static nlohmann::json command(WsClient& client, nlohmann::json request) { return client.command(std::move(request)); }
 
   std::string demoOutput() const { return demo_ ? demo_->err() : std::string(); }
 
   std::filesystem::path dir_;
   std::filesystem::path previous_dir_;
   std::unique_ptr<imucap::testing::ChildProcess> demo_;
-  int next_id_ = 0;
 };
 
 TEST_F(DemoFixture, CalibratesItselfWhenARecordingStartsDuringTheRoutine) {

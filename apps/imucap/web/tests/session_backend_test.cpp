@@ -81,18 +81,8 @@ class LiveFixture : public ::testing::Test {
     std::filesystem::remove_all(dir_);
   }
 
-  /// Sends a command and returns its reply, skipping snapshots and descriptions.
-  nlohmann::json command(WsClient& client, nlohmann::json request) {
-    request["id"] = ++next_id_;
-    client.sendText(request.dump());
-    for (int i = 0; i < 100; ++i) {
-      auto text = client.readText();
-      if (!text) break;
-      auto json = nlohmann::json::parse(*text);
-      if (json["type"] == "reply" && json["id"] == next_id_) return json;
-    }
-    return {};
-  }
+  /// Sends a command and returns its reply (the client keeps the descriptions it passes over).
+  static nlohmann::json command(WsClient& client, nlohmann::json request) { return client.command(std::move(request)); }
 
   /// Reads snapshots until `pred` holds for one (or the attempts run out).
   template <typename Pred>
@@ -111,7 +101,6 @@ class LiveFixture : public ::testing::Test {
   std::unique_ptr<runtime::Session> session_;
   std::unique_ptr<SessionBackend> backend_;
   std::unique_ptr<WebServer> server_;
-  int next_id_ = 0;
 };
 
 TEST_F(LiveFixture, CalibrateReachesTheSession) {
@@ -140,10 +129,10 @@ TEST_F(LiveFixture, CalibrateReachesTheSession) {
 
   const auto bad = command(client, {{"command", "calibrate"}, {"step", "elbow"}});
   EXPECT_EQ(bad["ok"], false);
-  EXPECT_NE(bad["error"].get<std::string>().find("gyro, mag, tpose or npose"), std::string::npos);
+  EXPECT_NE(bad.value("error", std::string()).find("gyro, mag, tpose or npose"), std::string::npos);
   const auto unknown = command(client, {{"command", "dance"}});
   EXPECT_EQ(unknown["ok"], false);
-  EXPECT_NE(unknown["error"].get<std::string>().find("unknown command 'dance'"), std::string::npos);
+  EXPECT_NE(unknown.value("error", std::string()).find("unknown command 'dance'"), std::string::npos);
 }
 
 TEST_F(LiveFixture, RecordingStartsAndStopsFromTheViewer) {
@@ -206,11 +195,11 @@ TEST_F(LiveFixture, LoadSceneSendsTheNewDescription) {
   for (const std::string& path : paths) {
     const auto by_path = command(client, {{"command", "load_scene"}, {"path", path}});
     EXPECT_EQ(by_path["ok"], false) << path;
-    EXPECT_NE(by_path["error"].get<std::string>().find("not a file path"), std::string::npos) << by_path.dump();
+    EXPECT_NE(by_path.value("error", std::string()).find("not a file path"), std::string::npos) << by_path.dump();
   }
   const auto nothing = command(client, {{"command", "load_scene"}});
   EXPECT_EQ(nothing["ok"], false);
-  EXPECT_NE(nothing["error"].get<std::string>().find("needs \"scene\""), std::string::npos);
+  EXPECT_NE(nothing.value("error", std::string()).find("needs \"scene\""), std::string::npos);
 }
 
 TEST(FileInFolder, PlainNamesOnly) {

@@ -7,12 +7,15 @@
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 #include <boost/beast/websocket.hpp>
+#include <nlohmann/json.hpp>
 
 #include <sys/socket.h>
 #include <sys/time.h>
 
+#include <chrono>
 #include <cstdint>
 #include <cstring>
+#include <deque>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -134,14 +137,39 @@ class WsClient {
     return Message{ws_.got_binary(), beast::buffers_to_string(buffer.data())};
   }
 
-  /// The next text message, skipping snapshots.
-  std::optional<std::string> readText() {
-    for (int i = 0; i < 100000; ++i) {
+  /// The next text message, skipping snapshots: first one that command() passed over, then from the connection.
+  /// Empty on a closed connection, or when none came within `within` (snapshots keep coming meanwhile).
+  std::optional<std::string> readText(std::chrono::milliseconds within = std::chrono::seconds(20)) {
+    if (!passed_over_.empty()) {
+      std::string text = std::move(passed_over_.front());
+      passed_over_.pop_front();
+      return text;
+    }
+    const auto deadline = std::chrono::steady_clock::now() + within;
+    while (std::chrono::steady_clock::now() < deadline) {
       auto m = read();
       if (!m) return std::nullopt;
       if (!m->binary) return m->data;
     }
     return std::nullopt;
+  }
+
+  /// Sends a command with the next id and returns its reply, or an empty object when none came within `within`.
+  /// The text messages on the way (a description the command caused may come before its reply) are kept for
+  /// readText().
+  nlohmann::json command(nlohmann::json request, std::chrono::milliseconds within = std::chrono::seconds(20)) {
+    request["id"] = ++next_id_;
+    sendText(request.dump());
+    const auto deadline = std::chrono::steady_clock::now() + within;
+    while (std::chrono::steady_clock::now() < deadline) {
+      auto m = read();
+      if (!m) break;
+      if (m->binary) continue;
+      auto json = nlohmann::json::parse(m->data, nullptr, false);
+      if (json.is_object() && json.value("type", "") == "reply" && json.value("id", -1) == next_id_) return json;
+      passed_over_.push_back(std::move(m->data));
+    }
+    return nlohmann::json::object();
   }
 
   /// The next binary message (a snapshot), skipping text.
@@ -188,6 +216,8 @@ class WsClient {
   net::io_context ioc_;
   websocket::stream<tcp::socket> ws_;
   std::string last_error_;
+  std::deque<std::string> passed_over_;  // text messages command() read on the way to its reply
+  int next_id_ = 0;
 };
 
 template <typename T>
