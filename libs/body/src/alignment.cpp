@@ -124,15 +124,17 @@ NodeMask StillPose::present() const {
   return m;
 }
 
-void StillPoseRecorder::add(NodeId node, const Quat& q_world_sensor, const Vec3& gyro_rad_s) {
+void StillPoseRecorder::add(NodeId node, const Quat& q_world_sensor, const Vec3& gyro_rad_s, bool heading_known) {
   const std::size_t i = index(node);
   q_[i].push_back(q_world_sensor);
   peak_gyro_rad_s_[i] = std::max(peak_gyro_rad_s_[i], gyro_rad_s.norm());
+  if (!heading_known) headless_.set(i);
 }
 
 void StillPoseRecorder::clear() {
   for (auto& v : q_) v.clear();
   peak_gyro_rad_s_.fill(0.0);
+  headless_.reset();
 }
 
 Result<StillPose> StillPoseRecorder::finish(const StillnessParams& params, const SensorMap* map) const {
@@ -154,6 +156,7 @@ Result<StillPose> StillPoseRecorder::finish(const StillnessParams& params, const
     s.q_world_sensor = *mean;
     s.samples = q_[i].size();
     s.peak_gyro_rad_s = peak_gyro_rad_s_[i];
+    s.heading_known = !headless_.test(i);
     for (const Quat& q : q_[i]) s.spread_rad = std::max(s.spread_rad, mean->angleTo(q));
     if (s.spread_rad > params.max_spread_rad || s.peak_gyro_rad_s > params.max_gyro_rad_s) {
       if (moved_count < 5) {

@@ -355,10 +355,16 @@ TEST(Alignment, ASensorWithoutAHeadingNeitherVotesNorIsChecked) {
   Rng rng(31);
   auto truth = mounts(rng, 5.0, 5.0);
   truth[index(NodeId::LeftThigh)] = Quat::fromAxisAngle(Vec3::UnitZ(), degToRad(70.0)) * truth[index(NodeId::LeftThigh)];
-  auto still = holdPose(RestPose::TPose, truth, rng).finish();
+  StillPoseRecorder rec = holdPose(RestPose::TPose, truth, rng);
+  auto nine_axis = rec.finish();
+  ASSERT_TRUE(nine_axis);
+  ASSERT_FALSE(align(*nine_axis));  // as a 9-axis sensor it "points 70 deg away"
+  // One sample of it without a heading (the pose step passes the filter's state on) marks the node.
+  rec.add(NodeId::LeftThigh, nine_axis->nodes[index(NodeId::LeftThigh)]->q_world_sensor, Vec3::Zero(), false);
+  auto still = rec.finish();
   ASSERT_TRUE(still);
-  ASSERT_FALSE(align(*still));  // as a 9-axis sensor it "points 70 deg away"
-  still->nodes[index(NodeId::LeftThigh)]->heading_known = false;
+  EXPECT_FALSE(still->nodes[index(NodeId::LeftThigh)]->heading_known);
+  EXPECT_TRUE(still->nodes[index(NodeId::RightThigh)]->heading_known);
 
   // WHEN the suit is aligned, THEN the sensor is aligned on its tilt alone, and the body's heading is the one the
   // other sensors give without it.

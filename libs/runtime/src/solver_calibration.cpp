@@ -40,7 +40,6 @@ void CalibrationRun::start(CalibrationStep step, double duration_s) {
   for (auto& s : samples_) s.clear();
   for (auto& k : kept_) k.clear();
   pose_.clear();
-  headless_.reset();
 }
 
 KeptSample::KeptSample(double t, const fusion::ImuSample& s) : t_s(t), has_mag(s.has_mag) {
@@ -92,8 +91,7 @@ void CalibrationRun::add(const StepInput& in) {
       break;
     case CalibrationStep::TPose:
     case CalibrationStep::NPose:
-      pose_.add(in.node, in.q_world_sensor, in.gyr_rad_s);
-      if (!in.has_heading) headless_.set(body::index(in.node));
+      pose_.add(in.node, in.q_world_sensor, in.gyr_rad_s, in.has_heading);
       break;
   }
 }
@@ -333,10 +331,6 @@ std::optional<CalibrationRun::Outcome> CalibrationRun::finishPose(const SolverPa
   }
   body::AlignmentParams ap = params.alignment;
   ap.pose = step_ == CalibrationStep::TPose ? body::RestPose::TPose : body::RestPose::NPose;
-  // A 6-axis sensor's heading is wherever its filter started: only its tilt can be checked against the pose.
-  for (std::size_t i = 0; i < kNodeCount; ++i) {
-    if (headless_.test(i) && still->nodes[i]) still->nodes[i]->heading_known = false;
-  }
   auto alignment = body::align(*still, ap, &params.sensor_map, &hinges_);
   if (!alignment) {
     fail(fmt::format("{} failed: {}", pose_name, alignment.error().message));

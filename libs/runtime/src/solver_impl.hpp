@@ -131,8 +131,7 @@ class CalibrationRun {
   double frame_t_s_ = 0.0;                                            ///< suit time of the frame being added
   std::array<std::int8_t, kNodeCount> node_of_channel_{};            ///< as seen during the step
   body::StillPoseRecorder pose_;
-  body::NodeMask headless_;  ///< pose steps: nodes whose heading is free (6-axis), not checked against the body's
-  body::HingeAxes hinges_;   ///< from the last Mag step, for the pose steps after it
+  body::HingeAxes hinges_;  ///< from the last Mag step, for the pose steps after it
 };
 
 class SolverImpl final : public Solver {

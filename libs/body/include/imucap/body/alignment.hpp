@@ -54,7 +54,9 @@ struct StillPose {
 /// Collects samples of a still pose. No threads: the caller feeds it from its own loop.
 class StillPoseRecorder {
  public:
-  void add(NodeId node, const Quat& q_world_sensor, const Vec3& gyro_rad_s);
+  /// `heading_known` false: the sample's heading is wherever the sensor's filter started (6-axis); one such sample
+  /// makes the node's NodeStill::heading_known false.
+  void add(NodeId node, const Quat& q_world_sensor, const Vec3& gyro_rad_s, bool heading_known = true);
   void clear();
   std::size_t samples(NodeId node) const { return q_[index(node)].size(); }
 
@@ -65,6 +67,7 @@ class StillPoseRecorder {
  private:
   std::array<std::vector<Quat>, kNodeCount> q_{};
   std::array<double, kNodeCount> peak_gyro_rad_s_{};
+  NodeMask headless_;
 };
 
 enum class HeadingSource : std::uint8_t {
