@@ -97,8 +97,6 @@ class DemoFixture : public ::testing::Test {
     return false;
   }
 
-  static nlohmann::json command(WsClient& client, nlohmann::json request) { return client.command(std::move(request)); }
-
   std::string demoOutput() const { return demo_ ? demo_->err() : std::string(); }
 
   std::filesystem::path dir_;
@@ -123,12 +121,12 @@ TEST_F(DemoFixture, CalibratesItselfWhenARecordingStartsDuringTheRoutine) {
   }, 120s)) << demoOutput();
   // WHEN a recording starts (the session starts the running step again, so it now outlasts the moves and ends
   // after the T-pose step is due) and stops a little later
-  const auto started = command(client, {{"command", "start_recording"}, {"path", "during_mag"}});
+  const auto started = client.command({{"command", "start_recording"}, {"path", "during_mag"}});
   ASSERT_EQ(started["ok"], true) << started.dump();
   ASSERT_TRUE(snapshotWhere(client, [](const std::string& s) {
     return readAt<std::uint8_t>(s, kRecordingOffset) == 1 && readAt<double>(s, kRecordingOffset + 8) > 200.0;
   }, 60s)) << "the recording never showed\n" << demoOutput();
-  const auto stopped = command(client, {{"command", "stop_recording"}});
+  const auto stopped = client.command({{"command", "stop_recording"}});
   ASSERT_EQ(stopped["ok"], true) << stopped.dump();
   EXPECT_TRUE(std::filesystem::exists(dir_ / "during_mag.imucap"));
   // THEN the routine still ends with the T-pose alignment done: the T-pose step waits for the magnetometer step,

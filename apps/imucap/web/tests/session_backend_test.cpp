@@ -81,9 +81,6 @@ class LiveFixture : public ::testing::Test {
     std::filesystem::remove_all(dir_);
   }
 
-  /// Sends a command and returns its reply (the client keeps the descriptions it passes over).
-  static nlohmann::json command(WsClient& client, nlohmann::json request) { return client.command(std::move(request)); }
-
   /// Reads snapshots until `pred` holds for one (or the attempts run out).
   template <typename Pred>
   bool snapshotWhere(WsClient& client, Pred pred, int attempts = 3000) {
@@ -107,7 +104,7 @@ TEST_F(LiveFixture, CalibrateReachesTheSession) {
   WsClient client(server_->port());
   ASSERT_TRUE(snapshotWhere(client, [](const std::string& s) { return readAt<double>(s, 16) > 0.0; }))
       << "no solved frame arrived";
-  const auto reply = command(client, {{"command", "calibrate"}, {"step", "gyro"}});
+  const auto reply = client.command({{"command", "calibrate"}, {"step", "gyro"}});
   ASSERT_EQ(reply["ok"], true) << reply.dump();
   EXPECT_EQ(reply["result"]["step"], "gyro");
   // The step shows in later snapshots: running, then done (the simulated T-pose holds still).
@@ -127,17 +124,17 @@ TEST_F(LiveFixture, CalibrateReachesTheSession) {
       << "the gyro step failed; frames received " << stats.frames_received << ", solved " << stats.frames_solved
       << ", dropped " << stats.frames_dropped;
 
-  const auto bad = command(client, {{"command", "calibrate"}, {"step", "elbow"}});
+  const auto bad = client.command({{"command", "calibrate"}, {"step", "elbow"}});
   EXPECT_EQ(bad["ok"], false);
   EXPECT_NE(bad.value("error", std::string()).find("gyro, mag, tpose or npose"), std::string::npos);
-  const auto unknown = command(client, {{"command", "dance"}});
+  const auto unknown = client.command({{"command", "dance"}});
   EXPECT_EQ(unknown["ok"], false);
   EXPECT_NE(unknown.value("error", std::string()).find("unknown command 'dance'"), std::string::npos);
 }
 
 TEST_F(LiveFixture, RecordingStartsAndStopsFromTheViewer) {
   WsClient client(server_->port());
-  const auto started = command(client, {{"command", "start_recording"}});
+  const auto started = client.command({{"command", "start_recording"}});
   ASSERT_EQ(started["ok"], true) << started.dump();
   const std::filesystem::path path = started["result"]["path"].get<std::string>();
   EXPECT_EQ(path.parent_path(), dir_);
@@ -145,15 +142,15 @@ TEST_F(LiveFixture, RecordingStartsAndStopsFromTheViewer) {
   EXPECT_TRUE(snapshotWhere(client, [](const std::string& s) {
     return readAt<std::uint8_t>(s, kRecordingOffset) == 1 && readAt<double>(s, kRecordingOffset + 8) > 10.0;
   })) << "the snapshots never showed the recording";
-  const auto again = command(client, {{"command", "start_recording"}});
+  const auto again = client.command({{"command", "start_recording"}});
   EXPECT_EQ(again["ok"], false) << "a second recording while one runs";
-  const auto stopped = command(client, {{"command", "stop_recording"}});
+  const auto stopped = client.command({{"command", "stop_recording"}});
   ASSERT_EQ(stopped["ok"], true) << stopped.dump();
   EXPECT_EQ(stopped["result"]["path"], path.string());
   EXPECT_TRUE(std::filesystem::exists(path));
   EXPECT_GT(std::filesystem::file_size(path), 1000u);
 
-  const auto exported = command(client, {{"command", "export_bvh"}});
+  const auto exported = client.command({{"command", "export_bvh"}});
   ASSERT_EQ(exported["ok"], true) << exported.dump();
   const std::filesystem::path bvh = exported["result"]["path"].get<std::string>();
   EXPECT_EQ(bvh.extension(), ".bvh");
@@ -172,7 +169,7 @@ TEST_F(LiveFixture, LoadSceneSendsTheNewDescription) {
                                    {"shape", {{"type", "sphere"}, {"radius_m", 0.05}}},
                                    {"position_m", {0.0, 0.5, 1.0}},
                                    {"tags", {"grabbable"}}}}}};
-  const auto reply = command(client, {{"command", "load_scene"}, {"scene", scene}});
+  const auto reply = client.command({{"command", "load_scene"}, {"scene", scene}});
   ASSERT_EQ(reply["ok"], true) << reply.dump();
   EXPECT_EQ(reply["result"]["objects"], 1);
   bool described = false;
@@ -187,17 +184,17 @@ TEST_F(LiveFixture, LoadSceneSendsTheNewDescription) {
   EXPECT_TRUE(snapshotWhere(client, [](const std::string& s) { return readAt<std::uint16_t>(s, 8) == 1; }))
       << "the snapshots never carried the object";
 
-  const auto bad = command(client, {{"command", "load_scene"}, {"scene", {{"objects", {{{"id", "x"}}}}}}});
+  const auto bad = client.command({{"command", "load_scene"}, {"scene", {{"objects", {{{"id", "x"}}}}}}});
   EXPECT_EQ(bad["ok"], false);
   // A file of the server's machine is never read for the viewer, whether it exists or not.
   std::ofstream(dir_ / "scene.json") << scene.dump();
   const std::vector<std::string> paths = {(dir_ / "scene.json").string(), "scene.json", "/etc/passwd"};
   for (const std::string& path : paths) {
-    const auto by_path = command(client, {{"command", "load_scene"}, {"path", path}});
+    const auto by_path = client.command({{"command", "load_scene"}, {"path", path}});
     EXPECT_EQ(by_path["ok"], false) << path;
     EXPECT_NE(by_path.value("error", std::string()).find("not a file path"), std::string::npos) << by_path.dump();
   }
-  const auto nothing = command(client, {{"command", "load_scene"}});
+  const auto nothing = client.command({{"command", "load_scene"}});
   EXPECT_EQ(nothing["ok"], false);
   EXPECT_NE(nothing.value("error", std::string()).find("needs \"scene\""), std::string::npos);
 }
@@ -225,7 +222,7 @@ TEST_F(LiveFixture, FilesFromTheViewerStayInTheRecordingFolder) {
   const std::string absolute = (outside / (tag + "-abs.imucap")).string();
   for (const std::string& name : {"../" + tag + "-up.imucap", absolute, std::string("sub/x.imucap"),
                                  std::string(".."), std::string("x.sh")}) {
-    const auto refused = command(client, {{"command", "start_recording"}, {"path", name}});
+    const auto refused = client.command({{"command", "start_recording"}, {"path", name}});
     EXPECT_EQ(refused["ok"], false) << name;
     EXPECT_NE(refused["error"].get<std::string>().find("not a file name"), std::string::npos) << refused.dump();
   }
@@ -233,14 +230,14 @@ TEST_F(LiveFixture, FilesFromTheViewerStayInTheRecordingFolder) {
   EXPECT_FALSE(std::filesystem::exists(absolute));
   EXPECT_FALSE(std::filesystem::exists(dir_ / "sub"));
 
-  const auto started = command(client, {{"command", "start_recording"}, {"path", "take1"}});
+  const auto started = client.command({{"command", "start_recording"}, {"path", "take1"}});
   ASSERT_EQ(started["ok"], true) << started.dump();
   EXPECT_EQ(started["result"]["path"], (dir_ / "take1.imucap").string());
   ASSERT_TRUE(snapshotWhere(client, [](const std::string& s) {
     return readAt<std::uint8_t>(s, kRecordingOffset) == 1 && readAt<double>(s, kRecordingOffset + 8) > 10.0;
   }));
-  ASSERT_EQ(command(client, {{"command", "stop_recording"}})["ok"], true);
-  const auto again = command(client, {{"command", "start_recording"}, {"path", "take1.imucap"}});
+  ASSERT_EQ(client.command({{"command", "stop_recording"}})["ok"], true);
+  const auto again = client.command({{"command", "start_recording"}, {"path", "take1.imucap"}});
   EXPECT_EQ(again["ok"], false) << "an existing take is not overwritten";
   EXPECT_NE(again["error"].get<std::string>().find("already exists"), std::string::npos) << again.dump();
 
@@ -248,7 +245,7 @@ TEST_F(LiveFixture, FilesFromTheViewerStayInTheRecordingFolder) {
                           nlohmann::json{{"command", "export_bvh"}, {"path", (outside / (tag + "-abs.bvh")).string()}},
                           nlohmann::json{{"command", "export_bvh"}, {"recording", "../take1.imucap"}},
                           nlohmann::json{{"command", "export_bvh"}, {"recording", "take1"}, {"path", "sub/x"}}}) {
-    const auto refused = command(client, bad);
+    const auto refused = client.command(bad);
     EXPECT_EQ(refused["ok"], false) << bad.dump();
     EXPECT_NE(refused["error"].get<std::string>().find("not a file name"), std::string::npos) << refused.dump();
   }
@@ -258,11 +255,11 @@ TEST_F(LiveFixture, FilesFromTheViewerStayInTheRecordingFolder) {
   // An export does not write through a link planted in the folder.
   const std::filesystem::path target = outside / (tag + "-target.bvh");
   std::filesystem::create_symlink(target, dir_ / "linked.bvh");
-  const auto linked = command(client, {{"command", "export_bvh"}, {"recording", "take1"}, {"path", "linked"}});
+  const auto linked = client.command({{"command", "export_bvh"}, {"recording", "take1"}, {"path", "linked"}});
   EXPECT_EQ(linked["ok"], false) << linked.dump();
   EXPECT_FALSE(std::filesystem::exists(target));
 
-  const auto exported = command(client, {{"command", "export_bvh"}, {"recording", "take1"}, {"path", "take1-walk"}});
+  const auto exported = client.command({{"command", "export_bvh"}, {"recording", "take1"}, {"path", "take1-walk"}});
   ASSERT_EQ(exported["ok"], true) << exported.dump();
   EXPECT_EQ(exported["result"]["path"], (dir_ / "take1-walk.bvh").string());
   EXPECT_TRUE(std::filesystem::exists(dir_ / "take1-walk.bvh"));
