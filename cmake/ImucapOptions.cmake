@@ -9,16 +9,16 @@ add_library(imucap::build_flags ALIAS imucap_build_flags)
 # where GCC 12's flow analysis reports a std::optional that is tested before each use as "maybe uninitialized".
 # All three are about the tool and that optimisation level, not our code: that build leaves them out, every other
 # build keeps -Wnull-dereference and -Wmaybe-uninitialized.
-set(imucap_null_dereference -Wnull-dereference)
+set(imucap_tool_sensitive_warnings -Wnull-dereference)
 if(IMUCAP_SANITIZE MATCHES "thread" AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
-  set(imucap_null_dereference -Wno-tsan -Wno-maybe-uninitialized)
+  set(imucap_tool_sensitive_warnings -Wno-tsan -Wno-maybe-uninitialized)
 endif()
 
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   target_compile_options(imucap_build_flags INTERFACE
     -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wsign-conversion
     -Wnon-virtual-dtor -Wold-style-cast -Wcast-align -Wunused -Woverloaded-virtual
-    ${imucap_null_dereference} -Wdouble-promotion -Wformat=2 -Wimplicit-fallthrough)
+    ${imucap_tool_sensitive_warnings} -Wdouble-promotion -Wformat=2 -Wimplicit-fallthrough)
   if(IMUCAP_WERROR)
     target_compile_options(imucap_build_flags INTERFACE -Werror)
   endif()
