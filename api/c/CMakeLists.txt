@@ -25,6 +25,9 @@ set_target_properties(imucap PROPERTIES
   LINK_DEPENDS ${imucap_exports_map})
 target_link_options(imucap PRIVATE "LINKER:--version-script=${imucap_exports_map}" "LINKER:--no-undefined")
 
+# The Unity package with this library as its native plugin, and its tarball (target unity_package, docs/unity.md).
+add_subdirectory(${PROJECT_SOURCE_DIR}/bindings/unity/Build~ ${CMAKE_CURRENT_BINARY_DIR}/bindings/unity)
+
 if(NOT IMUCAP_BUILD_TESTS)
   return()
 endif()
@@ -73,5 +76,5 @@ foreach(pair "address;asan" "undefined;ubsan" "thread;tsan")
     string(APPEND IMUCAP_SANITIZER_PRELOAD "${runtime_path}")
   endif()
 endforeach()
-add_subdirectory(${PROJECT_SOURCE_DIR}/bindings/csharp ${CMAKE_CURRENT_BINARY_DIR}/bindings/csharp)
+add_subdirectory(${PROJECT_SOURCE_DIR}/bindings/unity/Tests~ ${CMAKE_CURRENT_BINARY_DIR}/bindings/unity/tests)
 add_subdirectory(${PROJECT_SOURCE_DIR}/bindings/python ${CMAKE_CURRENT_BINARY_DIR}/bindings/python)
