@@ -187,6 +187,48 @@ static class UnitySampleTest
         }
     }
 
+    static object Field(object o, string name)
+    {
+        return o.GetType().GetField(name, BindingFlags.NonPublic | BindingFlags.Instance).GetValue(o);
+    }
+
+    static void Invoke(object o, string method)
+    {
+        o.GetType().GetMethod(method, BindingFlags.NonPublic | BindingFlags.Instance).Invoke(o, null);
+    }
+
+    /// <summary>Runs the sample's Awake and OnEnable on a stand-in avatar (no bones), waits for its connecting
+    /// thread, and returns the error the sample keeps for the main thread.</summary>
+    static string ConnectError(Action<ImucapHumanoid> configure)
+    {
+        var root = new Transform();
+        var sample = new ImucapHumanoid();
+        UnityEngineStandIn.Scene.Attach(root, sample, new Animator());
+        configure(sample);
+        Invoke(sample, "Awake");
+        Invoke(sample, "OnEnable");
+        var connector = (System.Threading.Thread)Field(sample, "connector_");
+        if (!connector.Join(30000)) throw new Exception("the sample's connecting thread did not finish");
+        var error = (string)Field(sample, "connectError_");
+        Check(!sample.Connected, "not connected after a failed connect");
+        Invoke(sample, "Update");  // logs the error (stand-in Debug: stderr) and clears it
+        Check(Field(sample, "connectError_") == null, "Update reports the error once");
+        Invoke(sample, "OnDisable");
+        return error;
+    }
+
+    // A connect that fails, in any way, reaches the main thread as an error instead of leaving the worker thread
+    // as an exception (which ends the process).
+    static void SampleConnectFailures()
+    {
+        string e = ConnectError(s => { s.useSimulator = false; s.device = "not a device"; });
+        Check(e != null && e.Contains("invalid"), "a bad device id is reported: " + e);
+        e = ConnectError(s => { s.simulatorMotion = new string('m', 300); });
+        Check(e != null && e.Contains("Motion"), "a simulator motion name over 255 bytes is reported: " + e);
+        e = ConnectError(s => { s.simulatorMotion = "builtin:moonwalk"; });
+        Check(e != null && e.Length > 0, "an unknown simulator motion is reported: " + e);
+    }
+
     static int Main()
     {
         try
@@ -195,6 +237,7 @@ static class UnitySampleTest
             Conversion();
             SegmentRotation();
             SampleBones();
+            SampleConnectFailures();
         }
         catch (Exception e)
         {

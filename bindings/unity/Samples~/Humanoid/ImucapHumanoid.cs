@@ -1,11 +1,12 @@
 // ImucapHumanoid.cs: an example MonoBehaviour that drives a Humanoid avatar (Animator with a Humanoid Avatar) from
-// imucap, fingers included. Needs UnityEngine, so it is not part of the Mono test build; Imucap.cs is.
+// imucap, fingers included. The imucap package's Humanoid sample (Package Manager > imucap > Samples > Humanoid);
+// its assembly definition references Imucap.Runtime. The project's tests compile it against a stand-in for
+// UnityEngine (bindings/unity/Tests~): a compile check, not Unity.
 //
-// Setup: put Imucap.cs and this file in the project (allow unsafe code: Player Settings > Other Settings > Allow
-// 'unsafe' code), libimucap.so (or imucap.dll) in Assets/Plugins, add this component to the avatar's root next to
-// its Animator. The model's rest pose must be a T-pose facing the root's +z (Unity's Humanoid import can enforce
-// it: Rig > Configure > Pose > Enforce T-Pose). With useSimulator the built-in simulated suit performs; otherwise
-// `device` ("auto" or an id) is connected.
+// Setup: install the package with its native library (docs/unity.md), import this sample, add this component to
+// the avatar's root next to its Animator. The model's rest pose must be a T-pose facing the root's +z (Unity's
+// Humanoid import can enforce it: Rig > Configure > Pose > Enforce T-Pose). With useSimulator the built-in simulated
+// suit performs; otherwise `device` ("auto" or an id) is connected.
 //
 // Frames: imucap's world is ENU right-handed z up; Unity's is left-handed y up. Imucap.Coordinates converts with
 // Unity +x = east, +y = up, +z = north (see its comment): a performer in the T-pose facing north leaves every bone
@@ -13,6 +14,7 @@
 //   bone.rotation = root.rotation * yaw * SegmentRotation(q_world_segment) * restRelativeToRoot[bone]
 // and the hips move with the pelvis joint (scaled, relative to where the performer was first seen).
 
+using System;
 using System.Threading;
 using Imucap;
 using UnityEngine;
@@ -113,8 +115,10 @@ public class ImucapHumanoid : MonoBehaviour
                 }
                 connected_ = true;
             }
-            catch (ImucapException e)
+            catch (Exception e)
             {
+                // Every failure is reported on the main thread (Update): an exception escaping this thread would
+                // end the process (or, in Unity, leave nothing but a log line while the avatar stays still).
                 connectError_ = e.Message;
             }
         });
