@@ -45,7 +45,7 @@ static_assert(IMUCAP_CALIBRATION_NPOSE == static_cast<int>(runtime::CalibrationS
 static_assert(IMUCAP_CALIBRATION_IDLE == static_cast<int>(runtime::CalibrationPhase::Idle));
 static_assert(IMUCAP_CALIBRATION_FAILED == static_cast<int>(runtime::CalibrationPhase::Failed));
 
-// The layout the bindings (bindings/csharp, bindings/python) copy: sizes and a few offsets that a missed padding
+// The layout the bindings (bindings/unity, bindings/python) copy: sizes and a few offsets that a missed padding
 // field would move. api/c/tests also compiles the header as C with -Wpadded: no struct has implicit padding.
 static_assert(std::is_standard_layout_v<imucap_frame> && std::is_trivially_copyable_v<imucap_frame>);
 static_assert(sizeof(imucap_vec3) == 12 && sizeof(imucap_quat) == 16);

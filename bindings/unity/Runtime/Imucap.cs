@@ -1,11 +1,12 @@
-// Imucap.cs: the C# binding of libimucap (api/c/include/imucap/imucap.h), for Unity and any .NET/Mono program.
+// Imucap.cs: the C# binding of libimucap (api/c/include/imucap/imucap.h), for Unity and any .NET/Mono program; the
+// Runtime of the Unity package org.imucap.unity (bindings/unity, docs/unity.md).
 //
 // Three layers:
 //   - Native: the P/Invoke declarations, one per C function (DllImport "imucap": libimucap.so, imucap.dll).
 //   - Blittable structs (Frame, Segment, Hand, ...) laid out exactly like the C structs: sequential, fixed-width
 //     fields, no bool, fixed buffers for the C arrays. A Frame is filled in place by the library (no marshalling
-//     copy, no garbage per poll). Build with unsafe code allowed (Unity: Player Settings > Allow 'unsafe' code, or
-//     an assembly definition with allowUnsafeCode).
+//     copy, no garbage per poll). Build with unsafe code allowed (in the Unity package the assembly definition
+//     Imucap.Runtime has allowUnsafeCode; elsewhere mcs/csc -unsafe).
 //   - Session: an IDisposable wrapper that turns negative status codes into ImucapException.
 // Coordinates converts the ENU right-handed z-up world of imucap into Unity's left-handed y-up world.
 //
