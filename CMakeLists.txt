@@ -22,6 +22,8 @@ include(ImucapOptions)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
+# glTF export (libs/gltf) and its tests: Debian's libtinygltf-dev, a shared library there.
+find_package(TinyGLTF REQUIRED)
 
 if(IMUCAP_BUILD_TESTS)
   enable_testing()

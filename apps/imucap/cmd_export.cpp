@@ -1,4 +1,4 @@
-// imucap export: a recording re-solved and written as BVH and/or CSV (docs/recording.md), and which segments
+// imucap export: a recording re-solved and written as BVH, glTF and/or CSV (docs/recording.md), and which segments
 // their sensors drove.
 
 #include "app_context.hpp"
@@ -12,6 +12,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -27,9 +28,11 @@ struct ExportOptions {
   std::string recording;
   std::string bvh;
   std::string csv;
+  std::string gltf;
   double fps = 60.0;
   bool no_fingers = false;
   bool driven_only = false;
+  bool skin = false;
   bool force = false;
 };
 
@@ -90,9 +93,22 @@ void printDriven(const runtime::ExportSummary& summary, const std::string* bvh_o
 
 int runExport(AppContext& ctx, const ExportOptions& o) {
   const char* cmd = "imucap export";
-  if (o.bvh.empty() && o.csv.empty()) {
-    std::fprintf(stderr, "%s: nothing to do: give --bvh OUT.bvh and/or --csv OUT.csv\n", cmd);
+  if (o.bvh.empty() && o.csv.empty() && o.gltf.empty()) {
+    std::fprintf(stderr, "%s: nothing to do: give --bvh OUT.bvh, --gltf OUT.glb (or .gltf) and/or --csv OUT.csv\n",
+                 cmd);
     return kExitUsage;
+  }
+  if (o.skin && o.gltf.empty()) {
+    std::fprintf(stderr, "%s: --skin adds a figure to the glTF file: give --gltf OUT.glb\n", cmd);
+    return kExitUsage;
+  }
+  if (!o.gltf.empty()) {
+    const std::string ending = fs::path(o.gltf).extension().string();
+    if (ending != ".glb" && ending != ".gltf") {
+      std::fprintf(stderr, "%s: --gltf %s: the name ends in .glb (binary) or .gltf (JSON, buffer embedded)\n", cmd,
+                   o.gltf.c_str());
+      return kExitUsage;
+    }
   }
   if (!fs::exists(o.recording)) {
     std::fprintf(stderr, "%s: recording %s not found\n", cmd, o.recording.c_str());
@@ -100,7 +116,8 @@ int runExport(AppContext& ctx, const ExportOptions& o) {
   }
   // Refuse an output that is the recording itself (also through a link), one file named twice, and existing
   // outputs without --force, before any work. Outputs are replaced only once written in full (output_file.hpp).
-  for (const std::string* out : {&o.bvh, &o.csv}) {
+  const std::array<const std::string*, 3> outputs{&o.bvh, &o.gltf, &o.csv};
+  for (const std::string* out : outputs) {
     if (!out->empty() && runtime::sameFile(o.recording, *out)) {
       std::fprintf(stderr, "%s: %s is the recording itself; it is never changed (give another output file)\n", cmd,
                    out->c_str());
@@ -114,11 +131,19 @@ int runExport(AppContext& ctx, const ExportOptions& o) {
     const fs::path cb = fs::weakly_canonical(b, eb);
     return ea || eb ? a == b : ca == cb;
   };
-  if (!o.bvh.empty() && !o.csv.empty() && (samePath(o.bvh, o.csv) || runtime::sameFile(o.bvh, o.csv))) {
-    std::fprintf(stderr, "%s: --bvh and --csv name the same file %s\n", cmd, o.bvh.c_str());
-    return kExitUsage;
+  const std::array<const char*, 3> option_names{"--bvh", "--gltf", "--csv"};
+  for (std::size_t i = 0; i < outputs.size(); ++i) {
+    for (std::size_t j = i + 1; j < outputs.size(); ++j) {
+      const std::string& a = *outputs[i];
+      const std::string& b = *outputs[j];
+      if (!a.empty() && !b.empty() && (samePath(a, b) || runtime::sameFile(a, b))) {
+        std::fprintf(stderr, "%s: %s and %s name the same file %s\n", cmd, option_names[i], option_names[j],
+                     a.c_str());
+        return kExitUsage;
+      }
+    }
   }
-  for (const std::string* out : {&o.bvh, &o.csv}) {
+  for (const std::string* out : outputs) {
     if (!out->empty() && fs::exists(*out) && !o.force) {
       std::fprintf(stderr, "%s: %s already exists (use --force to replace it)\n", cmd, out->c_str());
       return kExitFailure;
@@ -130,26 +155,28 @@ int runExport(AppContext& ctx, const ExportOptions& o) {
   };
   bool reported = false;
   bool incomplete = false;  // a damaged recording: the outputs hold its intact blocks
-  for (const Job job : {Job{"BVH", &o.bvh}, Job{"CSV", &o.csv}}) {
+  for (const Job job : {Job{"BVH", &o.bvh}, Job{"glTF", &o.gltf}, Job{"CSV", &o.csv}}) {
     if (job.out->empty()) continue;
     ProgressBar bar(fmt::format("{}: {}", cmd, *job.out));
     runtime::ExportParams params;
     params.bvh_fps = o.fps;
     params.include_fingers = !o.no_fingers;
     params.driven_only = o.driven_only;
+    params.gltf_skin_mesh = o.skin;
     params.overwrite = o.force;
     params.progress = [&bar](double f) { bar.update(f); };
     params.cancel = &ctx.stop_requested;
-    auto summary = std::string_view(job.kind) == "BVH"
-                       ? runtime::exportBvh(o.recording, *job.out, params, ctx.clock)
-                       : runtime::exportCsv(o.recording, *job.out, params, ctx.clock);
+    const std::string_view kind(job.kind);
+    auto summary = kind == "BVH"    ? runtime::exportBvh(o.recording, *job.out, params, ctx.clock)
+                   : kind == "glTF" ? runtime::exportGltf(o.recording, *job.out, params, ctx.clock)
+                                    : runtime::exportCsv(o.recording, *job.out, params, ctx.clock);
     bar.finish();
     if (!summary) {
       std::fprintf(stderr, "%s: %s\n", cmd, summary.error().describe().c_str());
       return kExitFailure;
     }
     if (!incomplete) incomplete = reportDamage(cmd, o.recording, summary->replay);
-    if (std::string_view(job.kind) == "BVH") {
+    if (kind != "CSV") {
       std::fprintf(stderr, "%s: %s: %llu frames at %g fps (%.2f s, from %llu solved frames), %s\n", cmd,
                    job.out->c_str(), static_cast<unsigned long long>(summary->rows), o.fps,
                    static_cast<double>(summary->rows) / o.fps,
@@ -158,7 +185,11 @@ int runExport(AppContext& ctx, const ExportOptions& o) {
       std::fprintf(stderr, "%s: %s: %llu rows, %s\n", cmd, job.out->c_str(),
                    static_cast<unsigned long long>(summary->rows), megabytes(summary->bytes).c_str());
     }
-    const bool is_bvh = std::string_view(job.kind) == "BVH";
+    if (kind == "glTF") {
+      std::printf("%s: %zu joints%s, driven marks in the nodes' extras (docs/recording.md)\n", job.out->c_str(),
+                  summary->exported.count(), o.skin ? " and a skinned figure" : "");
+    }
+    const bool is_bvh = kind == "BVH";
     if (!reported || is_bvh) printDriven(*summary, is_bvh ? job.out : nullptr);
     reported = true;
   }
@@ -169,16 +200,20 @@ int runExport(AppContext& ctx, const ExportOptions& o) {
 
 void addExportCommand(CLI::App& app, AppContext& ctx) {
   auto exp = std::make_shared<ExportOptions>();
-  auto* exportCmd = app.add_subcommand("export", "Export a recording to BVH and/or CSV (re-solved)");
+  auto* exportCmd = app.add_subcommand("export", "Export a recording to BVH, glTF and/or CSV (re-solved)");
   exportCmd->add_option("REC", exp->recording, "The recording")->required();
   exportCmd->add_option("--bvh", exp->bvh, "Write a BVH file (Y up, centimetres, T-pose rest, root motion)");
+  exportCmd->add_option("--gltf", exp->gltf,
+                        "Write a glTF 2.0 file: OUT.glb binary, OUT.gltf JSON with the buffer embedded (47 joints, "
+                        "Y up, metres, T-pose rest, root motion)");
   exportCmd->add_option("--csv", exp->csv, "Write a CSV file (one row per solved frame, docs/recording.md)");
-  exportCmd->add_option("--fps", exp->fps, "BVH frame rate, resampled from the sensor rate")
+  exportCmd->add_option("--fps", exp->fps, "BVH and glTF frame rate, resampled from the sensor rate")
       ->check(numberIn(1.0, 1000.0))
       ->capture_default_str();
   exportCmd->add_flag("--no-fingers", exp->no_fingers, "BVH: end the hands in an End Site, no finger joints");
   exportCmd->add_flag("--driven-only", exp->driven_only,
                       "BVH: leave out the subtrees without a driven segment (e.g. the legs of an upper-body suit)");
+  exportCmd->add_flag("--skin", exp->skin, "glTF: add a simple skinned figure (one box per segment)");
   exportCmd->add_flag("--force", exp->force, "Replace existing output files");
   exportCmd->callback([&ctx, exp] { ctx.action = [&ctx, exp] { return runExport(ctx, *exp); }; });
 }

@@ -36,7 +36,7 @@ find_package(Boost 1.74 REQUIRED)
 imucap_add_library(runtime
   SOURCES ${runtime_sources}
   PUBLIC_DEPS imucap::link imucap::fusion imucap::body imucap::interact imucap::protocol imucap::core
-  PRIVATE_DEPS nlohmann_json::nlohmann_json Boost::headers)
+  PRIVATE_DEPS imucap::gltf nlohmann_json::nlohmann_json Boost::headers)
 
 # Tests: one executable per part, each added by its part.
 # The solver and the session (the simulated suit drives them; only tests link imucap::sim).
@@ -79,6 +79,10 @@ if(TARGET runtime_recording_tests)
   target_link_libraries(runtime_golden_recording PRIVATE imucap::runtime imucap::sim nlohmann_json::nlohmann_json
                         imucap::build_flags)
 endif()
+# The glTF export read back with tinygltf (the files' own checks by the Khronos validator, Blender and three.js are
+# in apps/imucap/tests/cli_gltf_test.cpp).
+imucap_add_test(runtime_gltf_tests SOURCES tests/export_gltf_test.cpp
+  DEPS imucap::runtime imucap::gltf imucap::sim TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json LABELS runtime)
 imucap_add_fuzzer(runtime_recording_fuzz SOURCES fuzz/recording_fuzz.cpp DEPS imucap::runtime imucap::build_flags)
 imucap_add_fuzzer(runtime_scene_fuzz SOURCES fuzz/scene_fuzz.cpp DEPS imucap::runtime imucap::build_flags)
 imucap_add_fuzzer(runtime_solver_json_fuzz SOURCES fuzz/solver_json_fuzz.cpp

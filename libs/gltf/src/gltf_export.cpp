@@ -108,7 +108,7 @@ MeshData bodyMesh(const body::Skeleton& skeleton, const Quat& b, const std::arra
     const Vec3 ref = std::abs(u.y()) < 0.9 ? Vec3(0.0, 1.0, 0.0) : Vec3(1.0, 0.0, 0.0);
     const Vec3 a = ref.cross(u).normalized();
     const Vec3 c = u.cross(a);  // (a, c, u) right-handed
-    const double half_width = std::clamp(0.3 * length, 0.008, 0.09);
+    const double half_width = std::clamp(0.16 * length, 0.006, 0.06);
     const Vec3 centre = rest_joint[n] + 0.5 * v;
     const Vec3 half(half_width, half_width, 0.5 * length);  // along a, c, u
     const std::array<Vec3, 3> axes{a, c, u};

@@ -1,10 +1,12 @@
-// Export of a replayed recording to BVH (resampled to a fixed rate) and CSV (one row per solved frame).
+// Export of a replayed recording to BVH and glTF (resampled to a fixed rate) and CSV (one row per solved frame).
 
 #include "imucap/runtime/export.hpp"
 #include "imucap/runtime/output_file.hpp"
 
 #include "imucap/body/bvh_export.hpp"
+#include "imucap/body/configuration.hpp"
 #include "imucap/body/skeleton.hpp"
+#include "imucap/gltf/gltf_export.hpp"
 
 #include <fmt/format.h>
 
@@ -105,6 +107,53 @@ const char* placementOf(const SegmentSnapshot& hand) {
   return "arm";
 }
 
+Status checkRate(const ExportParams& params) {
+  if (!(params.bvh_fps >= 1.0 && params.bvh_fps <= 1000.0)) {
+    return makeError(ErrorCode::InvalidArgument, fmt::format("frame rate {} outside 1..1000", params.bvh_fps));
+  }
+  return {};
+}
+
+/// Replays the recording and calls `emit` with the body at every output frame k, at session time k / fps: each
+/// segment slerped and the root lerped between the two solved frames around that time. Fills the summary's replay,
+/// counts and hand_positions; returns the frames emitted (InvalidArgument when none).
+Result<std::uint64_t> resample(const fs::path& recording, Replay& replay, const ExportParams& params,
+                               const Clock& clock, ExportSummary& result,
+                               const std::function<void(const Pose&)>& emit) {
+  Progress progress(params, replay);
+  Pose previous;
+  Pose current;
+  bool have = false;
+  std::uint64_t next_frame = 0;  // output frame k is at k / fps
+  const auto callback = [&](const Snapshot& s) {
+    countDriven(s, result);
+    take(s, current);
+    if (!have) {
+      have = true;
+      previous = current;
+    }
+    for (;;) {
+      const double t = static_cast<double>(next_frame) / params.bvh_fps;
+      if (t > current.t_s) break;
+      emit(blend(previous, current, t));
+      ++next_frame;
+    }
+    previous = current;
+    progress.update();
+    return true;
+  };
+  auto summary = replay.run(callback, clock, params.cancel);
+  if (!summary) return std::move(summary).error();
+  if (summary->cancelled) return makeError(ErrorCode::Cancelled, "export cancelled");
+  if (next_frame == 0) {
+    return makeError(ErrorCode::InvalidArgument, recording.string() + ": no frame to export");
+  }
+  result.replay = std::move(*summary);
+  result.hand_positions = std::any_of(result.placed_frames.begin(), result.placed_frames.end(),
+                                      [](std::uint64_t f) { return f > 0; });
+  return next_frame;
+}
+
 }  // namespace
 
 std::string csvHeader() {
@@ -120,9 +169,7 @@ std::string csvHeader() {
 
 Result<ExportSummary> exportBvh(const fs::path& recording, const fs::path& out, const ExportParams& params,
                                 const Clock& clock) {
-  if (!(params.bvh_fps >= 1.0 && params.bvh_fps <= 1000.0)) {
-    return makeError(ErrorCode::InvalidArgument, fmt::format("BVH frame rate {} outside 1..1000", params.bvh_fps));
-  }
+  if (Status s = checkRate(params); !s) return std::move(s).error();
   auto replay = Replay::open(recording);
   if (!replay) return std::move(replay).error();
   auto output = createOutput(recording, out, params);
@@ -137,47 +184,65 @@ Result<ExportSummary> exportBvh(const fs::path& recording, const fs::path& out, 
   bvh_params.hand_positions = true;
   body::BvhWriter writer(skeleton, bvh_params);
 
-  Progress progress(params, **replay);
   ExportSummary result;
-  Pose previous;
-  Pose current;
-  bool have = false;
-  std::uint64_t next_frame = 0;  // output frame k is at k / fps
-  const auto callback = [&](const Snapshot& s) {
-    countDriven(s, result);
-    take(s, current);
-    if (!have) {
-      have = true;
-      previous = current;
-    }
-    for (;;) {
-      const double t = static_cast<double>(next_frame) / params.bvh_fps;
-      if (t > current.t_s) break;
-      const Pose p = blend(previous, current, t);
-      writer.addFrame(p.q, p.root_m, &p.joint_m);
-      ++next_frame;
-    }
-    previous = current;
-    progress.update();
-    return true;
-  };
-  auto summary = (*replay)->run(callback, clock, params.cancel);
-  if (!summary) return std::move(summary).error();
-  if (summary->cancelled) return makeError(ErrorCode::Cancelled, "export cancelled");
-  if (next_frame == 0) {
-    return makeError(ErrorCode::InvalidArgument, recording.string() + ": no frame to export");
-  }
+  auto frames = resample(recording, **replay, params, clock, result,
+                         [&](const Pose& p) { writer.addFrame(p.q, p.root_m, &p.joint_m); });
+  if (!frames) return std::move(frames).error();
   const body::NodeMask keep = params.driven_only ? drivenNodes(result) : body::allNodesMask();
   result.exported = writer.jointsOf(keep);
-  result.hand_positions = std::any_of(result.placed_frames.begin(), result.placed_frames.end(),
-                                      [](std::uint64_t f) { return f > 0; });
   auto text = body::formatBvh(writer.clipOf(keep, result.hand_positions));
   if (!text) return std::move(text).error();
   file.write(*text);
   if (Status s = file.commit(); !s) return std::move(s).error();
-  progress.done();
-  result.replay = std::move(*summary);
-  result.rows = next_frame;
+  if (params.progress) params.progress(1.0);
+  result.rows = *frames;
+  result.bytes = file.bytes();
+  return result;
+}
+
+Result<ExportSummary> exportGltf(const fs::path& recording, const fs::path& out, const ExportParams& params,
+                                 const Clock& clock) {
+  if (Status s = checkRate(params); !s) return std::move(s).error();
+  const std::string ending = out.extension().string();
+  if (ending != ".glb" && ending != ".gltf") {
+    return makeError(ErrorCode::InvalidArgument,
+                     out.string() + ": a glTF file's name ends in .glb (binary) or .gltf (JSON)");
+  }
+  auto replay = Replay::open(recording);
+  if (!replay) return std::move(replay).error();
+  auto output = createOutput(recording, out, params);
+  if (!output) return std::move(output).error();
+  OutputFile& file = **output;
+
+  const body::Skeleton skeleton((*replay)->solverParams().profile);
+  gltf::GltfExportParams gltf_params;
+  gltf_params.frame_time_s = 1.0 / params.bvh_fps;
+  gltf_params.skin_mesh = params.gltf_skin_mesh;
+  gltf::GltfWriter writer(skeleton, gltf_params);
+
+  ExportSummary result;
+  auto frames = resample(recording, **replay, params, clock, result,
+                         [&](const Pose& p) { writer.addFrame(p.q, p.root_m, &p.joint_m); });
+  if (!frames) return std::move(frames).error();
+  result.exported = body::allNodesMask();
+  gltf::SegmentMarks marks;
+  const auto solved = static_cast<double>(result.replay.frames);
+  body::NodeMask always;
+  for (std::size_t n = 0; n < kNodeCount; ++n) {
+    marks.driven_fraction[n] = static_cast<double>(result.driven_frames[n]) / solved;
+    marks.tracked_fraction[n] = static_cast<double>(result.tracked_frames[n]) / solved;
+    if (result.driven_frames[n] == result.replay.frames) always.set(n);
+  }
+  for (const body::SuitConfiguration c : body::kSuitConfigurations) {
+    if (body::nodesOf(c) == always) marks.configuration = std::string(body::toString(c));
+  }
+  auto bytes = writer.serialize(ending == ".glb" ? gltf::GltfFormat::Binary : gltf::GltfFormat::Json, marks,
+                                result.hand_positions);
+  if (!bytes) return std::move(bytes).error();
+  file.write(*bytes);
+  if (Status s = file.commit(); !s) return std::move(s).error();
+  if (params.progress) params.progress(1.0);
+  result.rows = *frames;
   result.bytes = file.bytes();
   return result;
 }
