@@ -59,6 +59,23 @@ if(TARGET cli_tests)
   endif()
 endif()
 
+# imucap export --gltf checked by the Khronos validator (npm gltf-validator in web/'s packages), headless Blender
+# (tests/gltf_blender_import.py) and three.js's GLTFLoader in headless Chromium (web/test/gltf_three.mjs); each
+# check is skipped with its reason where its tool is absent.
+if(TARGET imucap::runtime)
+  imucap_add_test(cli_gltf_tests SOURCES tests/cli_gltf_test.cpp
+                  DEPS nlohmann_json::nlohmann_json imucap::body LABELS cli TIMEOUT ${cli_timeout})
+  if(TARGET cli_gltf_tests)
+    target_compile_definitions(cli_gltf_tests PRIVATE IMUCAP_CLI_PATH="$<TARGET_FILE:imucap_cli>"
+      IMUCAP_WEB_DIR="${PROJECT_SOURCE_DIR}/web"
+      IMUCAP_GLTF_BLENDER_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/tests/gltf_blender_import.py")
+    add_dependencies(cli_gltf_tests imucap_cli)
+    if(TARGET imucap_viewer)
+      add_dependencies(cli_gltf_tests imucap_viewer)  # its build installs web/'s npm packages
+    endif()
+  endif()
+endif()
+
 # Suit configurations end to end through the evaluation's path (sim_eval.cpp, in process). Accuracy checks: not in
 # the -O0 sanitizer build (each runs the whole calibration routine and scores it; minutes there, where the solver's
 # own tests and the CLI tests give these paths their checks).
