@@ -30,8 +30,6 @@ for (const file of process.argv.slice(2)) {
         message: m.message,
       })),
       animations: report.info?.animationCount,
-      nodes: report.info?.nodeCount,
-      skins: report.info?.skinCount,
     };
   } catch (e) {
     console.error(`gltf_validate: ${file}: ${e?.message ?? e}`);
