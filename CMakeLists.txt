@@ -22,6 +22,8 @@ include(ImucapOptions)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
+# glTF export (libs/gltf) and its tests: Debian's libtinygltf-dev, a shared library there.
+find_package(TinyGLTF REQUIRED)
 
 if(IMUCAP_BUILD_TESTS)
   enable_testing()
@@ -34,7 +36,7 @@ endif()
 
 # In dependency order (docs/architecture.md). A folder joins the build once it has a CMakeLists.txt.
 foreach(dir libs/core libs/protocol libs/body libs/fusion libs/link libs/sim libs/icm20948_emu libs/icm20948
-    hw/capture libs/interact libs/runtime api/c apps/imucap)
+    hw/capture libs/interact libs/gltf libs/runtime api/c apps/imucap)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()
