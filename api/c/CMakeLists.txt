@@ -10,7 +10,8 @@ add_library(imucap SHARED
   src/session_handle.cpp
   src/frame_convert.cpp
   src/simulator.cpp
-  src/log_queue.cpp)
+  src/log_queue.cpp
+  src/replay_handle.cpp)
 add_library(imucap::capi ALIAS imucap)
 target_include_directories(imucap PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(imucap PRIVATE imucap::runtime imucap::sim imucap::build_flags)

@@ -7,6 +7,10 @@
         if session.poll(frame):
             print(frame.segments[imucap.NODE_HEAD].q_world_segment)
 
+    with imucap.Replay("take.imucap") as replay:    # the recording's re-solve, frame by frame
+        for frame in replay:
+            print(frame.time_us, frame.segments[imucap.NODE_HEAD].q_world_segment)
+
 The Structures below copy the C layout field by field (check_abi() compares every size with the library's).
 Negative status codes raise ImucapError. World frame: ENU (x east, y north, z up), metres; quaternions (w, x, y, z).
 Thread rules are the C library's: poll() never waits; Session.close() must be the last call on a session.
@@ -281,6 +285,10 @@ def _lib():
         "imucap_session_stats": (c_i32, [session_p, p(Stats)]),
         "imucap_session_next_log": (c_i32, [session_p, p(LogMessage)]),
         "imucap_last_error_message": (ctypes.c_char_p, [session_p]),
+        "imucap_replay_open": (c_i32, [ctypes.c_char_p, p(ctypes.c_void_p), ctypes.c_char_p]),
+        "imucap_replay_next": (c_i32, [ctypes.c_void_p, p(Frame)]),
+        "imucap_replay_error": (ctypes.c_char_p, [ctypes.c_void_p]),
+        "imucap_replay_close": (None, [ctypes.c_void_p]),
         "imucap_unity_position": (None, [p(Vec3), p(Vec3)]),
         "imucap_unity_rotation": (None, [p(Quat), p(Quat)]),
         "imucap_unity_segment_rotation": (None, [p(Quat), p(Quat)]),
@@ -466,3 +474,54 @@ class Session:
         while self._check(_lib().imucap_session_next_log(self._h(), ctypes.byref(line))) == 1:
             out.append((line.level, line.component, line.text))
         return out
+
+
+# ------------------------------------------------------------------------------------------------ replay
+
+class Replay:
+    """The re-solve of a recording, as `imucap replay` and `imucap export` run it (imucap_replay_open): iterating
+    yields one Frame per solved frame, in order; it is the same Frame object each time, refilled (copy what you
+    keep). A damaged recording yields its intact frames, then raises ImucapError(ERROR_CORRUPT) saying what was
+    lost. Use as a context manager, or call close()."""
+
+    def __init__(self, path):
+        check_abi()
+        handle = ctypes.c_void_p()
+        message = ctypes.create_string_buffer(MESSAGE_SIZE)
+        code = _lib().imucap_replay_open(os.fsencode(path), ctypes.byref(handle), message)
+        if code < 0:
+            raise ImucapError(code, _text(message.raw))
+        self._handle = handle
+        self._frame = Frame.new()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def __del__(self):
+        self.close()
+
+    def close(self):
+        handle = getattr(self, "_handle", None)
+        if handle:
+            self._handle = None
+            _lib().imucap_replay_close(handle)
+
+    def next_frame(self):
+        """The next solved Frame, or None at the end."""
+        if not self._handle:
+            raise ValueError("the replay is closed")
+        code = _lib().imucap_replay_next(self._handle, ctypes.byref(self._frame))
+        if code < 0:
+            detail = _lib().imucap_replay_error(self._handle) or b""
+            raise ImucapError(code, detail.decode("utf-8", "replace"))
+        return self._frame if code == 1 else None
+
+    def __iter__(self):
+        while True:
+            frame = self.next_frame()
+            if frame is None:
+                return
+            yield frame

@@ -1,5 +1,5 @@
 """The Python binding against the real libimucap.so: the Structures match the C layout, errors raise, and a session
-on the built-in simulator calibrates (gyroscope, T-pose) and reads moving poses.
+on the built-in simulator calibrates (gyroscope, T-pose) and reads moving poses, and a recording is re-solved.
 
 Run by CTest with IMUCAP_LIBRARY set to the built library: python3 test_imucap.py -v
 """
@@ -212,6 +212,20 @@ class Simulator(unittest.TestCase):
             with self.assertRaises(imucap.ImucapError) as raised:
                 session.stop_recording()
             self.assertEqual(raised.exception.code, imucap.ERROR_STATE)
+
+            with imucap.Replay(path) as replay:
+                times = [(frame.frame_index, frame.time_us, frame.hardware.phase, frame.object_count)
+                         for frame in replay]
+            self.assertGreaterEqual(len(times), 200)
+            self.assertEqual([t[0] for t in times], list(range(1, len(times) + 1)))
+            self.assertTrue(all(b[1] > a[1] for a, b in zip(times, times[1:])))
+            self.assertTrue(all(t[2] == imucap.LINK_REPLAY and t[3] == 1 for t in times))
+
+    def test_a_replay_of_a_missing_file_raises(self):
+        with self.assertRaises(imucap.ImucapError) as raised:
+            imucap.Replay("/nonexistent/take.imucap")
+        self.assertEqual(raised.exception.code, imucap.ERROR_NOT_FOUND)
+        self.assertIn("take.imucap", raised.exception.detail)
 
 
 if __name__ == "__main__":

@@ -5,10 +5,12 @@
 
 #include "frame_convert.hpp"
 #include "outcome.hpp"
+#include "replay_handle.hpp"
 #include "session_handle.hpp"
 
 #include "imucap/body/topology.hpp"
 #include "imucap/interact/real_hands.hpp"
+#include "imucap/runtime/replay.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -403,6 +405,73 @@ const char* imucap_last_error_message(imucap_session* session) {
     return session->lastError();
   } catch (...) {
     return "";
+  }
+}
+
+namespace imucap::capi {
+namespace {
+
+/// Copies `text` into message[IMUCAP_MESSAGE_SIZE] (when given), truncated and terminated.
+void copyMessage(const std::string& text, char* message) {
+  if (message == nullptr) return;
+  const std::size_t n = std::min<std::size_t>(text.size(), IMUCAP_MESSAGE_SIZE - 1);
+  std::memcpy(message, text.data(), n);
+  message[n] = '\0';
+}
+
+}  // namespace
+}  // namespace imucap::capi
+
+int32_t imucap_replay_open(const char* path, imucap_replay** out, char* message) {
+  if (message != nullptr) message[0] = '\0';
+  if (out != nullptr) *out = nullptr;
+  std::string detail;
+  const std::int32_t code = guarded(nullptr, [&]() -> Outcome {
+    Outcome o = [&]() -> Outcome {
+      if (path == nullptr) return nullArgument("path");
+      if (out == nullptr) return nullArgument("out");
+      auto replay = imucap::runtime::Replay::open(path);
+      if (!replay) return imucap::capi::fromError(replay.error());
+      *out = new imucap_replay(std::move(*replay));
+      return success();
+    }();
+    if (!o.ok()) detail = o.message;
+    return o;
+  });
+  if (code != IMUCAP_OK) imucap::capi::copyMessage(detail, message);
+  return code;
+}
+
+int32_t imucap_replay_next(imucap_replay* replay, imucap_frame* out) {
+  if (replay == nullptr) return IMUCAP_ERROR_INVALID_ARGUMENT;
+  int32_t result = 0;
+  std::string detail;
+  const int32_t code = guarded(nullptr, [&]() -> Outcome {
+    Outcome o = [&]() -> Outcome {
+      if (out == nullptr) return nullArgument("out");
+      if (Outcome c = checkSize(out->struct_size, sizeof(*out), "imucap_frame"); !c.ok()) return c;
+      result = replay->next(*out);
+      return success();
+    }();
+    if (!o.ok()) detail = o.message;
+    return o;
+  });
+  if (code == IMUCAP_OK) return result;
+  try {
+    replay->setError(detail.empty() ? std::string(imucap_error_string(code)) : detail);
+  } catch (...) {
+    // Out of memory while keeping the text: the code still tells what happened.
+  }
+  return code;
+}
+
+const char* imucap_replay_error(imucap_replay* replay) { return replay == nullptr ? "" : replay->error(); }
+
+void imucap_replay_close(imucap_replay* replay) {
+  try {
+    delete replay;
+  } catch (...) {
+    // Destructors do not throw; nothing can be reported from here anyway.
   }
 }
 

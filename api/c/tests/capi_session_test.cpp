@@ -14,6 +14,8 @@
 #include <string>
 #include <thread>
 #include <unistd.h>
+#include <vector>
+#include <cmath>
 
 namespace {
 
@@ -108,6 +110,99 @@ TEST(CapiSession, RecordsFramesIntoANewFile) {
     EXPECT_EQ(std::filesystem::file_size(path), size);
   }
   std::filesystem::remove(path);
+}
+
+/// Every frame of a replay of `path`, and the code it ended with.
+std::vector<imucap_frame> replayAll(const std::filesystem::path& path, int32_t& end) {
+  std::vector<imucap_frame> frames;
+  imucap_replay* replay = nullptr;
+  char message[IMUCAP_MESSAGE_SIZE] = "x";
+  end = imucap_replay_open(path.c_str(), &replay, message);
+  EXPECT_EQ(end, IMUCAP_OK) << message;
+  if (end != IMUCAP_OK) return frames;
+  EXPECT_STREQ(message, "");
+  imucap_frame frame = newFrame();
+  while ((end = imucap_replay_next(replay, &frame)) == 1) frames.push_back(frame);
+  EXPECT_EQ(imucap_replay_next(replay, &frame), end);  // the end stays the end
+  imucap_replay_close(replay);
+  return frames;
+}
+
+TEST(CapiReplay, ARecordingIsReSolvedFrameByFrameTheSameEveryTime) {
+  const std::filesystem::path path = tempPath("replay.imucap");
+  std::filesystem::remove(path);
+  uint64_t recorded = 0;
+  {
+    Session session;
+    imucap_simulator_config sim;
+    imucap_simulator_config_init(&sim);
+    std::strcpy(sim.motion, "builtin:idle");
+    ASSERT_EQ(imucap_session_connect_simulator(session.s, &sim), IMUCAP_OK) << session.error();
+    ASSERT_EQ(imucap_session_start_recording(session.s, path.c_str()), IMUCAP_OK) << session.error();
+    imucap_frame frame = newFrame();
+    ASSERT_TRUE(pollUntil(session.s, frame, [](const imucap_frame& f) { return f.recording.frames >= 300; }));
+    ASSERT_EQ(imucap_session_stop_recording(session.s), IMUCAP_OK) << session.error();
+    ASSERT_TRUE(pollUntil(session.s, frame, [](const imucap_frame& f) { return f.recording.active == 0; }));
+    recorded = frame.recording.frames;
+  }
+  int32_t end = 0;
+  const std::vector<imucap_frame> first = replayAll(path, end);
+  EXPECT_EQ(end, 0);
+  ASSERT_GE(first.size(), 300U);
+  EXPECT_GE(first.size(), recorded);  // the last snapshot may precede the last frames written
+  for (std::size_t i = 0; i < first.size(); ++i) {
+    EXPECT_EQ(first[i].hardware.phase, IMUCAP_LINK_REPLAY);
+    EXPECT_EQ(first[i].age_us, 0);
+    EXPECT_EQ(first[i].frame_index, i + 1);
+    if (i > 0) {
+      EXPECT_GT(first[i].time_us, first[i - 1].time_us);
+    }
+    const imucap_quat q = first[i].segments[2].q_world_segment;
+    EXPECT_NEAR(q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z, 1.0, 1e-4);
+  }
+  // The head moves in the idle motion: the frames are the solved poses, not one held pose.
+  const imucap_quat a = first.front().segments[2].q_world_segment;
+  const imucap_quat b = first.back().segments[2].q_world_segment;
+  EXPECT_LT(std::abs(a.w * b.w + a.x * b.x + a.y * b.y + a.z * b.z), 0.99999);
+
+  const std::vector<imucap_frame> second = replayAll(path, end);
+  ASSERT_EQ(second.size(), first.size());
+  for (std::size_t i = 0; i < first.size(); ++i) {
+    EXPECT_EQ(std::memcmp(first[i].segments, second[i].segments, sizeof(first[i].segments)), 0) << "frame " << i;
+    EXPECT_EQ(first[i].time_us, second[i].time_us);
+  }
+
+  // Closed before its end: the worker stops (the test would hang otherwise).
+  imucap_replay* replay = nullptr;
+  ASSERT_EQ(imucap_replay_open(path.c_str(), &replay, nullptr), IMUCAP_OK);
+  imucap_frame frame = newFrame();
+  EXPECT_EQ(imucap_replay_next(replay, &frame), 1);
+  frame.struct_size = 12;
+  EXPECT_EQ(imucap_replay_next(replay, &frame), IMUCAP_ERROR_ABI_MISMATCH);
+  EXPECT_NE(std::string(imucap_replay_error(replay)).find("imucap_frame.struct_size"), std::string::npos);
+  EXPECT_EQ(imucap_replay_next(replay, nullptr), IMUCAP_ERROR_INVALID_ARGUMENT);
+  imucap_replay_close(replay);
+  imucap_replay_close(nullptr);
+  std::filesystem::remove(path);
+}
+
+TEST(CapiReplay, AMissingOrForeignFileIsRefusedWithTheReason) {
+  imucap_replay* replay = reinterpret_cast<imucap_replay*>(&replay);
+  char message[IMUCAP_MESSAGE_SIZE];
+  const std::filesystem::path missing = tempPath("missing.imucap");
+  EXPECT_EQ(imucap_replay_open(missing.c_str(), &replay, message), IMUCAP_ERROR_NOT_FOUND);
+  EXPECT_EQ(replay, nullptr);
+  EXPECT_NE(std::string(message).find("missing.imucap"), std::string::npos) << message;
+  const std::filesystem::path foreign = tempPath("foreign.imucap");
+  std::ofstream(foreign) << "this is not a recording, only some text that is long enough to be read\n";
+  EXPECT_LT(imucap_replay_open(foreign.c_str(), &replay, message), 0);
+  EXPECT_EQ(replay, nullptr);
+  EXPECT_STRNE(message, "");
+  std::filesystem::remove(foreign);
+  EXPECT_EQ(imucap_replay_open(nullptr, &replay, message), IMUCAP_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(imucap_replay_open(missing.c_str(), nullptr, nullptr), IMUCAP_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(imucap_replay_next(nullptr, nullptr), IMUCAP_ERROR_INVALID_ARGUMENT);
+  EXPECT_STREQ(imucap_replay_error(nullptr), "");
 }
 
 TEST(CapiSession, LogLinesAreQueuedForTheCaller) {

@@ -482,6 +482,28 @@ IMUCAP_API int32_t imucap_session_next_log(imucap_session* session, imucap_log_m
  *  stays valid until that thread's next failing call on the session, or destroy. NULL session: "". */
 IMUCAP_API const char* imucap_last_error_message(imucap_session* session);
 
+/* ------------------------------------------------------------------------------------------------ replay */
+
+typedef struct imucap_replay imucap_replay;
+
+/** Opens a recording for its re-solve, the one `imucap replay` and `imucap export` run (docs/recording.md): the
+ *  solver is built from the recording's settings, every recorded command is applied before the frame it preceded
+ *  live, and the frames are solved in recorded order, as fast as the solver goes; the same recording gives the
+ *  same frames every time. A worker thread solves a few frames ahead of imucap_replay_next(). Errors: NOT_FOUND,
+ *  CORRUPT, UNSUPPORTED (the file), INVALID_ARGUMENT (path or out NULL, settings the solver refuses), NO_MEMORY;
+ *  message[IMUCAP_MESSAGE_SIZE] (may be NULL) gets the detail ("" on success). *out is NULL on failure. */
+IMUCAP_API int32_t imucap_replay_open(const char* path, imucap_replay** out, char* message);
+/** Copies the next solved frame into *out (out->struct_size set; age_us is 0, hardware.phase is
+ *  IMUCAP_LINK_REPLAY): 1 a frame, 0 the recording has ended. Waits while the worker solves it. A damaged recording
+ *  gives the frames of its intact blocks, then IMUCAP_ERROR_CORRUPT instead of 0 (imucap_replay_error() says what
+ *  was lost). After the end, every call returns the same end code. Calls on one replay: from one thread at a time. */
+IMUCAP_API int32_t imucap_replay_next(imucap_replay* replay, imucap_frame* out);
+/** Why the replay's last call failed, or what a damaged recording lost ("" when nothing failed). Valid until the
+ *  next call on the replay. NULL: "". */
+IMUCAP_API const char* imucap_replay_error(imucap_replay* replay);
+/** Stops the worker (a replay may be closed before its end) and frees the replay. NULL is ignored. */
+IMUCAP_API void imucap_replay_close(imucap_replay* replay);
+
 /* ----------------------------------------------------------------------------------------------- Gestures */
 
 /** Per-user gesture calibration (docs/interact.md, "Per-user calibration"). `samples_json` holds one person's
