@@ -39,3 +39,7 @@ foreach(dir libs/core libs/protocol libs/body libs/fusion libs/link libs/sim lib
     add_subdirectory(${dir})
   endif()
 endforeach()
+# The Blender add-on: its import goes through libimucap.so and its tests run the command line.
+if(TARGET imucap AND TARGET imucap_cli)
+  add_subdirectory(bindings/blender)
+endif()
