@@ -20,6 +20,11 @@ add_custom_command(OUTPUT ${IMUCAP_BLENDER_ZIP}
   VERBATIM)
 add_custom_target(imucap_blender_zip ALL DEPENDS ${IMUCAP_BLENDER_ZIP})
 
+if(IMUCAP_BUILD_TESTS AND IMUCAP_PYTHON3)
+  # The add-on's WebSocket client against a scripted server (plain python3, no Blender).
+  add_test(NAME blender_websocket COMMAND ${IMUCAP_PYTHON3} -B ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_websocket.py -v)
+  set_tests_properties(blender_websocket PROPERTIES LABELS blender TIMEOUT 60)
+endif()
 if(NOT IMUCAP_BUILD_TESTS OR IMUCAP_SLOW_BUILD OR IMUCAP_SANITIZE)
   # The live test runs `imucap demo` in real time: in the -O0 sanitizer builds its solver falls seconds behind the
   # suit (docs/viewer.md, "Tests"), and Blender's Python is not instrumented for the sanitizers.
@@ -38,3 +43,5 @@ foreach(mode live import)
   endif()
   set_tests_properties(blender_addon_${mode} PROPERTIES LABELS blender SKIP_RETURN_CODE 77 TIMEOUT 300)
 endforeach()
+# The live test runs the demo in real time next to Blender, whose render takes two threads.
+set_tests_properties(blender_addon_live PROPERTIES PROCESSORS 2)

@@ -110,6 +110,7 @@ def render(path, armature, figure_module, width=720, height=720):
     scene.world = world
     scene.render.engine = "CYCLES"
     scene.cycles.device = "CPU"
+    scene.render.threads_mode, scene.render.threads = "FIXED", 2  # ctest gives the live test two slots
     scene.cycles.samples = 24
     scene.cycles.use_denoising = False  # Debian's Blender has no OpenImageDenoise
     scene.render.resolution_x, scene.render.resolution_y = width, height
