@@ -16,12 +16,24 @@ set(IMUCAP_SANITIZE "" CACHE STRING "Sanitizers to build with: '', 'address,unde
 # sets"); a test whose data is absent is skipped.
 set(IMUCAP_DATA_DIR "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH "The folder holding the data sets (broad/, motion/)")
 
+# The suit daemon alone (the cross builds for the suit's ARM boards: cmake/toolchains, scripts/cross-suitd): only
+# imucap-suitd and the libraries it links, with the header-only dependencies taken from the build machine.
+option(IMUCAP_SUITD_ONLY "Build only the suit daemon (imucap-suitd) and the libraries it needs" OFF)
+# The daemon's test under qemu-user against the armhf cross build (apps/suitd/CMakeLists.txt).
+option(IMUCAP_SUITD_QEMU_TEST "Cross-build the armhf suit daemon and test it under qemu-arm" OFF)
+
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(ImucapOptions)
 
-find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+if(IMUCAP_SUITD_ONLY)
+  set(IMUCAP_BUILD_TESTS OFF)
+  set(IMUCAP_BUILD_BENCHMARKS OFF)
+  include(SuitdCrossDeps)
+else()
+  find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+  find_package(nlohmann_json 3 REQUIRED)
+endif()
 find_package(Threads REQUIRED)
-find_package(nlohmann_json 3 REQUIRED)
 
 if(IMUCAP_BUILD_TESTS)
   enable_testing()
@@ -33,8 +45,12 @@ if(IMUCAP_BUILD_BENCHMARKS)
 endif()
 
 # In dependency order (docs/architecture.md). A folder joins the build once it has a CMakeLists.txt.
-foreach(dir libs/core libs/protocol libs/body libs/fusion libs/link libs/sim libs/icm20948_emu libs/icm20948
-    hw/capture libs/interact libs/runtime api/c apps/imucap)
+set(imucap_folders libs/core libs/protocol libs/body libs/fusion libs/link libs/sim libs/icm20948_emu libs/icm20948
+    hw/capture libs/interact libs/runtime api/c apps/imucap apps/suitd)
+if(IMUCAP_SUITD_ONLY)
+  set(imucap_folders libs/core libs/protocol libs/body libs/sim libs/icm20948_emu libs/icm20948 apps/suitd)
+endif()
+foreach(dir ${imucap_folders})
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

@@ -1,4 +1,6 @@
-find_package(fmt REQUIRED)
+if(NOT TARGET fmt::fmt)
+  find_package(fmt REQUIRED)
+endif()
 
 imucap_add_library(core
   SOURCES src/result.cpp src/math.cpp src/log.cpp src/crc.cpp

@@ -7,6 +7,11 @@
 namespace imucap::sim {
 namespace {
 
+std::shared_ptr<FrameSource> makeSource(const SuitParams& params) {
+  if (params.frame_source) return params.frame_source;
+  return std::make_shared<FrameGenerator>(params);
+}
+
 Duration periodOf(unsigned rate_hz) {
   return std::chrono::duration_cast<Duration>(std::chrono::nanoseconds(1'000'000'000LL / rate_hz));
 }
@@ -22,7 +27,7 @@ DataStreamer::DataStreamer(asio::io_context& io, asio::ip::udp::socket& socket, 
       log_(std::move(logger)),
       boot_(boot),
       gate_(gate),
-      generator_(params),
+      source_(makeSource(params)),
       faults_(params.faults, params.seed),
       rate_hz_(params.sample_rate_hz),
       period_(periodOf(params.sample_rate_hz)) {}
@@ -45,7 +50,7 @@ void DataStreamer::start(std::uint16_t rate_hz) {
   const SteadyTime now = std::chrono::steady_clock::now();
   if (!stream_start_) stream_start_ = now;
   next_ = now;
-  generator_.restartMagSchedule();
+  source_->restart();
   last_instant_.reset();
   arm();
 }
@@ -77,7 +82,7 @@ std::uint64_t DataStreamer::dropoutMask(SteadyTime now) const {
   return faults_.dropoutMask(toSeconds(now - *stream_start_)) & params_.fitted_mask;
 }
 
-std::uint64_t DataStreamer::takeSaturatedMask() { return generator_.takeSaturatedMask(); }
+std::uint64_t DataStreamer::takeSaturatedMask() { return source_->takeSaturatedMask(); }
 
 void DataStreamer::arm() {
   const std::uint64_t generation = ++generation_;
@@ -108,7 +113,7 @@ void DataStreamer::emitFrame(SteadyTime instant) {
   const auto device_time_us = static_cast<std::uint64_t>(toMicroseconds(since_boot));
   frame_.session_id = session_id_;
   frame_.sequence = sequence_++;
-  generator_.build(device_time_us, present, static_cast<double>(rate_hz_), frame_);
+  source_->build(device_time_us, present, static_cast<double>(rate_hz_), frame_);
   if (params_.on_frame) params_.on_frame(FrameEvent{frame_.session_id, frame_.sequence, device_time_us});
   ++session_frames_;
   counters_.add(&SuitCounters::frames_generated);

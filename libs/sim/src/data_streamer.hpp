@@ -5,7 +5,7 @@
 // Timing: absolute deadlines on the suit's steady clock (next += period, so no drift). A late wake-up sends the
 // overdue frames without sleeping, at most kMaxBurst at once; beyond that the missed instants are skipped (counted
 // as a timing slip). Device time in a frame is its sampling instant in microseconds since the suit booted.
-// The frames themselves come from FrameGenerator (the magnetometer on its own schedule, mag_rate_hz; in between,
+// The frames themselves come from SuitParams::frame_source, else from FrameGenerator (the magnetometer on its own schedule, mag_rate_hz; in between,
 // frames repeat the last value with the channel's mag_new bit clear).
 
 #include "counter_board.hpp"
@@ -53,6 +53,8 @@ class DataStreamer {
   std::uint64_t dropoutMask(SteadyTime now) const;
   /// Channels whose reading saturated since the previous call.
   std::uint64_t takeSaturatedMask();
+  /// Where the frames come from (for the sensors' health in Status).
+  const FrameSource& source() const { return *source_; }
 
  private:
   void arm();
@@ -69,7 +71,7 @@ class DataStreamer {
   SteadyTime boot_;
   const NetworkGate& gate_;
 
-  FrameGenerator generator_;
+  std::shared_ptr<FrameSource> source_;  ///< params.frame_source, else a FrameGenerator over the sensor model
   FaultInjector faults_;
 
   asio::ip::udp::endpoint destination_;

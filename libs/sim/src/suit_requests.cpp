@@ -153,16 +153,27 @@ protocol::Status SimulatedSuit::Impl::buildStatus() {
   s.battery_mv = status_model.batteryMv();
   s.charging = 0;
   s.board_temp_cdeg = status_model.boardTempCdeg();
+  if (params.board_readings) {
+    const BoardReadings board = params.board_readings();
+    if (board.battery_percent) s.battery_percent = *board.battery_percent;
+    if (board.battery_mv) s.battery_mv = *board.battery_mv;
+    if (board.charging) s.charging = *board.charging ? 1 : 0;
+    if (board.board_temp_cdeg) s.board_temp_cdeg = *board.board_temp_cdeg;
+  }
   s.wifi_rssi_dbm = status_model.rssiDbm();
   s.uptime_s = static_cast<std::uint32_t>(std::chrono::duration_cast<std::chrono::seconds>(now - boot).count());
   // Sequence numbers used in this session: an injected loss stands for loss on the network, so it counts as sent.
   s.frames_sent = static_cast<std::uint32_t>(streamer->framesThisSession());
   const std::uint64_t dropouts = streamer->dropoutMask(now);
   const std::uint64_t saturated = streamer->takeSaturatedMask();
+  const FrameSource& source = streamer->source();
   for (std::size_t c = 0; c < protocol::kChannelCount; ++c) {
     const std::uint64_t bit = std::uint64_t{1} << c;
+    const protocol::NodeHealth sensor = source.health(c);
     if ((params.fitted_mask & bit) == 0) {
       s.node_health[c] = protocol::NodeHealth::NotFitted;
+    } else if (sensor != protocol::NodeHealth::Ok) {
+      s.node_health[c] = sensor;  // the sensor's own report (the daemon's driver health) comes first
     } else if ((dropouts & bit) != 0) {
       s.node_health[c] = protocol::NodeHealth::NotResponding;
     } else if ((saturated & bit) != 0) {

@@ -12,6 +12,7 @@
 // Calls must come in increasing device time (the sensor models integrate their bias walk over the steps).
 
 #include "imucap/protocol/messages.hpp"
+#include "imucap/sim/frame_source.hpp"
 #include "imucap/sim/motion.hpp"
 #include "imucap/sim/sensor_model.hpp"
 #include "imucap/sim/simulated_suit.hpp"
@@ -23,7 +24,7 @@
 
 namespace imucap::sim {
 
-class FrameGenerator {
+class FrameGenerator final : public FrameSource {
  public:
   /// Uses params.motion_source (else the simple motion of params.motion), params.sensor with params.ranges,
   /// params.seed (sensor errors and noise per channel) and params.mag_rate_hz.
@@ -32,12 +33,14 @@ class FrameGenerator {
   /// Fills `frame` with the sample taken at `device_time_us`: device_time_us, presence_mask = present_mask,
   /// mag_new_mask and every channel's record (zero for absent channels). session_id and sequence are left alone.
   /// `rate_hz` is the output data rate (it sets the noise bandwidth).
-  void build(std::uint64_t device_time_us, std::uint64_t present_mask, double rate_hz, protocol::DataFrame& frame);
+  void build(std::uint64_t device_time_us, std::uint64_t present_mask, double rate_hz,
+             protocol::DataFrame& frame) override;
 
   /// The magnetometer schedule starts again: the next frame carries a new magnetometer sample (stream start).
   void restartMagSchedule() { next_mag_us_ = 0; mag_started_ = false; }
+  void restart() override { restartMagSchedule(); }
   /// Channels whose reading saturated since the previous call.
-  std::uint64_t takeSaturatedMask();
+  std::uint64_t takeSaturatedMask() override;
 
   const MotionSource& motion() const { return *motion_; }
   std::shared_ptr<const MotionSource> motionSource() const { return motion_; }

@@ -6,6 +6,7 @@
 #include "imucap/core/log.hpp"
 #include "imucap/core/result.hpp"
 #include "imucap/protocol/messages.hpp"
+#include "imucap/sim/frame_source.hpp"
 #include "imucap/sim/motion.hpp"
 #include "imucap/sim/sensor_model.hpp"
 
@@ -86,6 +87,12 @@ struct SuitParams {
   std::shared_ptr<const MotionSource> motion_source;
   /// The sensor model of every channel (its `ranges` are replaced by the suit's `ranges` above).
   Icm20948Params sensor;
+  /// When set, the frames come from here instead of the sensor model over the motion (the suit daemon's sensor
+  /// backends); `motion`, `motion_source` and `sensor` are then unused. Used on the suit's thread only.
+  std::shared_ptr<FrameSource> frame_source;
+  /// When set, called on the suit's thread for every Status: the board's battery and temperature (what it leaves
+  /// empty comes from the simulated battery and board).
+  std::function<BoardReadings()> board_readings;
   /// Called on the suit's thread for every generated data frame; keep it short (hand the event to another thread).
   std::function<void(const FrameEvent&)> on_frame;
   std::uint64_t seed = 1;
