@@ -11,4 +11,6 @@ set(CMAKE_FIND_ROOT_PATH_MODE_INCLUDE ONLY)
 set(CMAKE_FIND_ROOT_PATH_MODE_PACKAGE ONLY)
 set(CMAKE_EXE_LINKER_FLAGS_INIT "-static")
 set(CMAKE_POSITION_INDEPENDENT_CODE OFF)
+# GCC notes that the ARM parameter passing of some std::map iterators changed in GCC 7.1: noise for a static binary.
+set(CMAKE_CXX_FLAGS_INIT "-Wno-psabi")
 set(IMUCAP_SUITD_ONLY ON CACHE BOOL "" FORCE)
