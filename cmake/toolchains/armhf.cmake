@@ -12,5 +12,6 @@ set(CMAKE_FIND_ROOT_PATH_MODE_PACKAGE ONLY)
 set(CMAKE_EXE_LINKER_FLAGS_INIT "-static")
 set(CMAKE_POSITION_INDEPENDENT_CODE OFF)
 # GCC notes that the ARM parameter passing of some std::map iterators changed in GCC 7.1: noise for a static binary.
-set(CMAKE_CXX_FLAGS_INIT "-Wno-psabi")
+# GCC 12 also sees overlapping memcpy in std::string at -O2 on 32-bit targets (GCC bug 105651): a false report.
+set(CMAKE_CXX_FLAGS_INIT "-Wno-psabi -Wno-restrict")
 set(IMUCAP_SUITD_ONLY ON CACHE BOOL "" FORCE)

@@ -178,8 +178,9 @@ Result<CalibrationBlobs> parseFlash(const std::string& text) {
     const auto blob = entry.find("blob");
     if (ch == entry.end() || !ch->is_number_unsigned()) return corrupt("an entry without an unsigned \"channel\"");
     if (blob == entry.end() || !blob->is_string()) return corrupt("an entry without a \"blob\" string");
-    const auto channel = ch->get<std::uint64_t>();
-    if (channel >= protocol::kChannelCount) return corrupt("channel " + std::to_string(channel) + " is not below 47");
+    const auto value = ch->get<std::uint64_t>();
+    if (value >= protocol::kChannelCount) return corrupt("channel " + std::to_string(value) + " is not below 47");
+    const auto channel = static_cast<std::size_t>(value);  // below 47: fits size_t on 32-bit boards too
     if (!blobs[channel].empty()) return corrupt("channel " + std::to_string(channel) + " appears twice");
     std::vector<std::uint8_t> bytes;
     if (!fromHex(blob->get<std::string>(), bytes)) {
