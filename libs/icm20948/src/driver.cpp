@@ -303,6 +303,7 @@ Status Icm20948::initMagnetometer() {
 Status Icm20948::setUpMagnetometer() {
   mag_ok_ = false;
   mag_seen_ = false;
+  mag_primed_ = false;
   reads_since_mag_ = 0;
   mag_reads_since_retry_ = 0;
   // SLV0 off while SLV4 works, identify, soft reset, continuous mode (read back), then SLV0 reads ST1..ST2.
@@ -426,9 +427,12 @@ void Icm20948::checkData(const std::array<std::uint8_t, 24>& rx, Sample& out) {
 void Icm20948::checkMagnetometer(const std::array<std::uint8_t, 24>& rx, Sample& out) {
   if (!mag_ok_) return;
   const std::uint8_t* m = rx.data() + 16;  // HXL..HZH
-  const bool changed = !std::equal(last_mag_bytes_.begin(), last_mag_bytes_.end(), m);
+  // The first read after the set-up only takes the bytes in (they may be from before it); from then on a change is
+  // a new measurement, as is DRDY (visible for one chip tick only: at low read rates most reads miss it).
+  const bool changed = mag_primed_ && !std::equal(last_mag_bytes_.begin(), last_mag_bytes_.end(), m);
   std::copy(m, m + 6, last_mag_bytes_.begin());
-  if ((out.raw.st1 & ak09916::kDrdy) || (changed && mag_seen_)) {
+  mag_primed_ = true;
+  if ((out.raw.st1 & ak09916::kDrdy) || changed) {
     out.mag_new = true;
     mag_seen_ = true;
     reads_since_mag_ = 0;

@@ -398,3 +398,29 @@ TEST(Icm20948Driver, TheMagnetometerAxisMapIsAParameter) {
 
 }  // namespace
 }  // namespace imucap::icm20948
+
+namespace imucap::icm20948 {
+namespace {
+
+// Read at 200 Hz (the suit daemon's default rate), DRDY is in the data for one of the chip's 1.1 kHz ticks only, so
+// most read phases never see it: a magnetometer sample must also be found by its bytes changing, from the first
+// measurement after the set-up on.
+TEST(Icm20948Driver, AtTwoHundredHertzTheMagnetometerIsFoundAtEveryReadPhase) {
+  DriverParams params;
+  params.read_rate_hz = 200.0;
+  for (int phase = 0; phase < 20; ++phase) {
+    Rig rig(sim::ErrorModel::Default, 40.0, params);
+    ASSERT_TRUE(rig.driver.init());
+    int mag_new = 0;
+    for (int i = 1; i <= 100; ++i) {
+      rig.chip.advanceTo(0.001 + (i + phase / 20.0) * 0.005);
+      const Health& h = rig.driver.sample(rig.last);
+      EXPECT_NE(h.state, HealthState::MagLost) << "phase " << phase << ", read " << i << ": " << describe(h);
+      if (rig.last.mag_new) ++mag_new;
+    }
+    EXPECT_GE(mag_new, 45) << "phase " << phase;  // 100 Hz: a new sample every other read
+  }
+}
+
+}  // namespace
+}  // namespace imucap::icm20948

@@ -176,6 +176,7 @@ class Icm20948 {
   std::uint32_t unchanged_reads_ = 0;
   std::uint32_t changing_reads_ = 0;
   bool mag_seen_ = false;  // a measurement arrived since the magnetometer was set up
+  bool mag_primed_ = false;  // last_mag_bytes_ holds a read made since the set-up
   std::uint32_t reads_since_mag_ = 0;
   std::array<std::uint8_t, 6> last_mag_bytes_{};
   std::uint32_t reads_since_check_ = 0;
