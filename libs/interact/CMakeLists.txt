@@ -27,8 +27,10 @@ imucap_add_library(interact
 
 # Regenerates data/default_templates.json:
 #   interact_make_templates libs/interact/data/default_templates.json ../shared/data/hands/poses.json
-add_executable(interact_make_templates tools/make_templates.cpp)
-target_link_libraries(interact_make_templates PRIVATE imucap::interact imucap::build_flags)
+if(IMUCAP_BUILD_TOOLS)
+  add_executable(interact_make_templates tools/make_templates.cpp)
+  target_link_libraries(interact_make_templates PRIVATE imucap::interact imucap::build_flags)
+endif()
 
 imucap_add_test(interact_tests
   SOURCES

@@ -75,9 +75,11 @@ if(TARGET runtime_recording_tests)
   target_compile_definitions(runtime_recording_tests PRIVATE
     IMUCAP_RUNTIME_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/tests/data")
   # Writes that recording again and prints its digests (not a test: its output is committed).
-  add_executable(runtime_golden_recording tests/make_golden_recording.cpp)
-  target_link_libraries(runtime_golden_recording PRIVATE imucap::runtime imucap::sim nlohmann_json::nlohmann_json
-                        imucap::build_flags)
+  if(IMUCAP_BUILD_TOOLS)
+    add_executable(runtime_golden_recording tests/make_golden_recording.cpp)
+    target_link_libraries(runtime_golden_recording PRIVATE imucap::runtime imucap::sim nlohmann_json::nlohmann_json
+                          imucap::build_flags)
+  endif()
 endif()
 imucap_add_fuzzer(runtime_recording_fuzz SOURCES fuzz/recording_fuzz.cpp DEPS imucap::runtime imucap::build_flags)
 imucap_add_fuzzer(runtime_scene_fuzz SOURCES fuzz/scene_fuzz.cpp DEPS imucap::runtime imucap::build_flags)
