@@ -25,8 +25,13 @@ target_link_libraries(imucap_cli PRIVATE imucap::interact)
 if(TARGET imucap::runtime)
   target_sources(imucap_cli PRIVATE cmd_record.cpp cmd_replay.cpp cmd_export.cpp cmd_recover.cpp cmd_soak.cpp
                                     cmd_chain.cpp)
-  target_sources(imucap_cli PRIVATE cmd_eval_sim.cpp sim_eval.cpp)
+  target_sources(imucap_cli PRIVATE cmd_eval_sim.cpp)
   target_link_libraries(imucap_cli PRIVATE imucap::runtime)
+  # The evaluation of `eval sim` (sim_eval.cpp), compiled once for the command and for its tests.
+  add_library(imucap_sim_eval STATIC sim_eval.cpp)
+  target_include_directories(imucap_sim_eval PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(imucap_sim_eval PUBLIC imucap::runtime imucap::sim PRIVATE imucap::build_flags)
+  target_link_libraries(imucap_cli PRIVATE imucap_sim_eval)
 endif()
 
 # The viewer's server, the viewer build and their tests.
@@ -63,10 +68,9 @@ endif()
 # the -O0 sanitizer build (each runs the whole calibration routine and scores it; minutes there, where the solver's
 # own tests and the CLI tests give these paths their checks).
 if(TARGET imucap::runtime AND NOT IMUCAP_SLOW_BUILD)
-  imucap_add_test(sim_eval_tests SOURCES tests/sim_eval_config_test.cpp sim_eval.cpp
-                  DEPS imucap::runtime imucap::sim LABELS sim TIMEOUT 600)
+  imucap_add_test(sim_eval_tests SOURCES tests/sim_eval_config_test.cpp
+                  DEPS imucap_sim_eval LABELS sim TIMEOUT 600)
   if(TARGET sim_eval_tests)
-    target_include_directories(sim_eval_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
     target_compile_definitions(sim_eval_tests PRIVATE
       IMUCAP_MOTION_DATA_DIR="${IMUCAP_DATA_DIR}/motion")
   endif()
