@@ -36,8 +36,8 @@ if(IMUCAP_BUILD_BENCHMARKS)
 endif()
 
 # In dependency order (docs/architecture.md). A folder joins the build once it has a CMakeLists.txt.
-foreach(dir libs/core libs/protocol libs/body libs/fusion libs/link libs/sim libs/icm20948_emu libs/icm20948
-    hw/capture libs/interact libs/runtime api/c apps/imucap)
+foreach(dir third_party/asio libs/core libs/protocol libs/body libs/fusion libs/link libs/sim libs/icm20948_emu
+    libs/icm20948 hw/capture libs/interact libs/runtime api/c apps/imucap)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

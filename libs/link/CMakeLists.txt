@@ -12,8 +12,7 @@ imucap_add_library(link
     src/claim.cpp
     src/suit_link.cpp
     src/calibration_calls.cpp
-  PUBLIC_DEPS imucap::protocol imucap::core Threads::Threads)
-target_compile_definitions(imucap_link PUBLIC ASIO_STANDALONE ASIO_NO_DEPRECATED)
+  PUBLIC_DEPS imucap::protocol imucap::core imucap::asio Threads::Threads)
 # g++ warns that TSan does not model std::atomic_thread_fence, which Asio uses when it invokes a handler; handlers
 # cross threads under Asio's scheduler mutex, which TSan does see (the same choice as libs/sim).
 set(IMUCAP_LINK_NO_TSAN_WARNING "")

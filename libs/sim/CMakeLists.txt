@@ -26,10 +26,9 @@ imucap_add_library(sim
     src/control_connection.cpp
     src/simulated_suit.cpp
     src/suit_requests.cpp
-  PUBLIC_DEPS imucap::protocol imucap::body imucap::core
+  PUBLIC_DEPS imucap::protocol imucap::body imucap::core imucap::asio
   PRIVATE_DEPS nlohmann_json::nlohmann_json Threads::Threads)
-# Asio is header-only and standalone (Debian libasio-dev).
-target_compile_definitions(imucap_sim PUBLIC ASIO_STANDALONE ASIO_NO_DEPRECATED)
+# Asio is standalone (Debian libasio-dev), its compiled parts in imucap::asio (third_party/asio).
 target_link_libraries(imucap_sim PUBLIC Threads::Threads)
 if(IMUCAP_SANITIZE MATCHES "thread" AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   # g++ warns that TSan does not model std::atomic_thread_fence, which Asio's handler invocation uses. Asio's
