@@ -29,18 +29,23 @@ endif()
 # web_server.cpp: the accept loop, start and stop; http_session.cpp: HTTP and the admission rules; viewer_session.cpp:
 # the WebSocket viewers and the push timer; viewer_command.cpp: the viewer's command messages. Beast's headers are
 # included by http_session.cpp and viewer_session.cpp alone (server_state.hpp, which all three share, is Asio only).
+# boost_asio_beast.cpp: Boost.Asio's and Beast's compiled parts, built once (separate compilation, for every user of
+# imucap::web).
 add_library(imucap_web STATIC snapshot_codec.cpp static_files.cpp host_policy.cpp web_server.cpp http_session.cpp
-  viewer_session.cpp viewer_command.cpp session_backend.cpp)
+  viewer_session.cpp viewer_command.cpp session_backend.cpp boost_asio_beast.cpp)
 add_library(imucap::web ALIAS imucap_web)
 target_include_directories(imucap_web PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(imucap_web PUBLIC imucap::runtime imucap::interact imucap::body nlohmann_json::nlohmann_json
   Boost::headers Threads::Threads PRIVATE imucap::build_flags)
-target_compile_definitions(imucap_web PUBLIC BOOST_BEAST_USE_STD_STRING_VIEW
+target_compile_definitions(imucap_web
+  PUBLIC BOOST_BEAST_USE_STD_STRING_VIEW BOOST_ASIO_SEPARATE_COMPILATION BOOST_BEAST_SEPARATE_COMPILATION
   PRIVATE IMUCAP_DEFAULT_WEB_DIR="${IMUCAP_VIEWER_DIR}")
 # g++ 12 -O2 reports -Wnull-dereference inside Boost.Asio's scheduler (scheduler.ipp) once it is inlined: a false
-# positive in a system header that the diagnostic pragmas cannot reach. Only the files that run an io_context.
-set_source_files_properties(web_server.cpp http_session.cpp viewer_session.cpp tests/web_server_test.cpp
-  tests/session_backend_test.cpp tests/demo_test.cpp PROPERTIES COMPILE_OPTIONS -Wno-null-dereference)
+# positive in a system header that the diagnostic pragmas cannot reach. Only the files that run an io_context, and
+# the one that compiles the scheduler.
+set_source_files_properties(web_server.cpp http_session.cpp viewer_session.cpp boost_asio_beast.cpp
+  tests/web_server_test.cpp tests/session_backend_test.cpp tests/demo_test.cpp
+  PROPERTIES COMPILE_OPTIONS -Wno-null-dereference)
 
 # What a viewer's connection sends: commands, request targets, Host and Origin headers (scripts/fuzz).
 imucap_add_fuzzer(web_command_fuzz SOURCES fuzz/web_command_fuzz.cpp DEPS imucap::web imucap::build_flags)
