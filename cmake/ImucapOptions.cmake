@@ -46,10 +46,29 @@ endif()
 find_program(IMUCAP_CCACHE ccache)
 if(IMUCAP_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
   # Paths inside the source tree are hashed relative to it, and the build folder is left out of the hash, so that
-  # every clone of the repository (CI's fresh one included) shares the same cache entries.
+  # every clone of the repository (CI's fresh one included) shares the same cache entries. The tests' precompiled
+  # header (below) needs the sloppiness pch_defines,time_macros, or ccache compiles every file that uses it without
+  # caching the result (no source uses __DATE__ or __TIME__).
   set(CMAKE_CXX_COMPILER_LAUNCHER
-      ${CMAKE_COMMAND} -E env CCACHE_BASEDIR=${CMAKE_SOURCE_DIR} CCACHE_NOHASHDIR=1 ${IMUCAP_CCACHE})
+      ${CMAKE_COMMAND} -E env CCACHE_BASEDIR=${CMAKE_SOURCE_DIR} CCACHE_NOHASHDIR=1
+      CCACHE_SLOPPINESS=pch_defines,time_macros ${IMUCAP_CCACHE})
 endif()
+
+# The tests' precompiled header (GCC): GoogleTest, Eigen, fmt and the standard headers that most test files include,
+# parsed once per build instead of once per file (about a second of the compile of each of the ~70 test files). One
+# header, compiled for the first test executable and reused by every other (REUSE_FROM), so every test target must
+# compile with the flags that change what these headers define (they all do: the same options, -fPIE, NDEBUG,
+# GTEST_HAS_PTHREAD, FMT_SHARED; -Winvalid-pch with -Werror stops the build where one does not). The libraries and
+# the command line get none: for them loading the ~180 MB header costs what it saves. Clang (the fuzz preset)
+# builds no tests. -DCMAKE_DISABLE_PRECOMPILE_HEADERS=ON builds without it, which also shows a test file that
+# misses one of these includes.
+set(IMUCAP_TEST_PCH OFF)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND NOT CMAKE_DISABLE_PRECOMPILE_HEADERS)
+  set(IMUCAP_TEST_PCH ON)
+endif()
+set(IMUCAP_TEST_PCH_HEADERS
+  <algorithm> <array> <chrono> <cmath> <cstdint> <functional> <map> <memory> <optional> <string> <string_view>
+  <thread> <vector> <Eigen/Core> <Eigen/Geometry> <fmt/format.h> <gtest/gtest.h>)
 
 # imucap_add_library(NAME ALIAS SOURCES... DEPS...)
 #   Builds libs/<x> as imucap::<x> with public include/ and our warning flags.
@@ -61,15 +80,27 @@ function(imucap_add_library name)
   target_link_libraries(imucap_${name} PUBLIC ${ARG_PUBLIC_DEPS} PRIVATE imucap::build_flags ${ARG_PRIVATE_DEPS})
 endfunction()
 
-# imucap_add_test(NAME SOURCES... DEPS...)
-#   A GoogleTest executable registered with CTest (one CTest entry per TEST()).
+# imucap_add_test(NAME [NO_PCH] SOURCES... DEPS...)
+#   A GoogleTest executable registered with CTest (one CTest entry per TEST()). NO_PCH: without the tests'
+#   precompiled header (a test that does not link imucap::core, whose flags differ).
 function(imucap_add_test name)
   if(NOT IMUCAP_BUILD_TESTS)
     return()
   endif()
-  cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;DEPS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "NO_PCH" "TIMEOUT" "SOURCES;DEPS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gtest_main GTest::gmock imucap::build_flags)
+  if(IMUCAP_TEST_PCH AND NOT ARG_NO_PCH)
+    # -fpch-preprocess: ccache's preprocessor mode then hashes the header's .gch instead of expanding it.
+    target_compile_options(${name} PRIVATE -fpch-preprocess)
+    get_property(pch_host GLOBAL PROPERTY IMUCAP_TEST_PCH_HOST)
+    if(pch_host)
+      target_precompile_headers(${name} REUSE_FROM ${pch_host})
+    else()
+      target_precompile_headers(${name} PRIVATE ${IMUCAP_TEST_PCH_HEADERS})
+      set_property(GLOBAL PROPERTY IMUCAP_TEST_PCH_HOST ${name})
+    endif()
+  endif()
   if(NOT ARG_TIMEOUT)
     set(ARG_TIMEOUT 120)
   endif()

@@ -166,7 +166,9 @@ Message roundTrip(const Message& m) {
 TEST(CodecClamp, LongNameIsCutAtACharacterBoundary) {
   Announce a;
   a.sample_rates_hz = {200};
-  a.name = std::string(31, 'x') + "\xC3\xA9";  // 33 bytes, the last character two bytes wide
+  // 33 bytes, the last character two bytes wide (append, not operator+: with the tests' precompiled header g++ 12
+  // -O2 reports a false -Warray-bounds inside libstdc++'s concatenation).
+  a.name = std::string(31, 'x').append("\xC3\xA9");
   EXPECT_FALSE(encodesLosslessly(Message{a}));
   EXPECT_EQ(std::get<Announce>(roundTrip(Message{a})).name, std::string(31, 'x'));
   a.name = std::string(40, 'y');
