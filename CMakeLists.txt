@@ -13,6 +13,8 @@ option(IMUCAP_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 # The development tools: the BROAD and chain evaluation programs, the gesture template writer, the golden recording's
 # writer. No test runs them; the sanitizer presets leave them out.
 option(IMUCAP_BUILD_TOOLS "Build the development tools (libs/*/tools, the golden recording's writer)" ON)
+# The ThreadSanitizer preset: single-threaded code gives it nothing to check.
+option(IMUCAP_TESTS_THREADED_ONLY "Build only the tests of code that runs threads" OFF)
 option(IMUCAP_BUILD_FUZZERS "Build the libFuzzer targets (needs clang)" OFF)
 set(IMUCAP_SANITIZE "" CACHE STRING "Sanitizers to build with: '', 'address,undefined' or 'thread'")
 # The data sets that the tests on real data read (BROAD in broad/, the motion clips in motion/: README, "Data

@@ -80,14 +80,19 @@ function(imucap_add_library name)
   target_link_libraries(imucap_${name} PUBLIC ${ARG_PUBLIC_DEPS} PRIVATE imucap::build_flags ${ARG_PRIVATE_DEPS})
 endfunction()
 
-# imucap_add_test(NAME [NO_PCH] SOURCES... DEPS...)
+# imucap_add_test(NAME [NO_PCH] [SINGLE_THREADED] SOURCES... DEPS...)
 #   A GoogleTest executable registered with CTest (one CTest entry per TEST()). NO_PCH: without the tests'
-#   precompiled header (a test that does not link imucap::core, whose flags differ).
+#   precompiled header (a test that does not link imucap::core, whose flags differ). SINGLE_THREADED: neither the
+#   test nor the code it tests starts a thread, so the ThreadSanitizer build (IMUCAP_TESTS_THREADED_ONLY) leaves it
+#   out; the code it covers runs under ThreadSanitizer inside the tests of its threaded users.
 function(imucap_add_test name)
   if(NOT IMUCAP_BUILD_TESTS)
     return()
   endif()
-  cmake_parse_arguments(ARG "NO_PCH" "TIMEOUT" "SOURCES;DEPS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "NO_PCH;SINGLE_THREADED" "TIMEOUT" "SOURCES;DEPS;LABELS" ${ARGN})
+  if(ARG_SINGLE_THREADED AND IMUCAP_TESTS_THREADED_ONLY)
+    return()
+  endif()
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gtest_main GTest::gmock imucap::build_flags)
   if(IMUCAP_TEST_PCH AND NOT ARG_NO_PCH)

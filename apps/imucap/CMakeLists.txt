@@ -68,7 +68,7 @@ endif()
 # the -O0 sanitizer build (each runs the whole calibration routine and scores it; minutes there, where the solver's
 # own tests and the CLI tests give these paths their checks).
 if(TARGET imucap::runtime AND NOT IMUCAP_SLOW_BUILD)
-  imucap_add_test(sim_eval_tests SOURCES tests/sim_eval_config_test.cpp
+  imucap_add_test(sim_eval_tests SINGLE_THREADED SOURCES tests/sim_eval_config_test.cpp
                   DEPS imucap_sim_eval LABELS sim TIMEOUT 600)
   if(TARGET sim_eval_tests)
     target_compile_definitions(sim_eval_tests PRIVATE
@@ -77,7 +77,7 @@ if(TARGET imucap::runtime AND NOT IMUCAP_SLOW_BUILD)
 endif()
 
 # The accuracy targets on the CMU walk clip (docs/body.md), two seeds of mountings and sensor errors.
-if(IMUCAP_BUILD_TESTS AND NOT IMUCAP_SLOW_BUILD AND TARGET imucap::runtime
+if(IMUCAP_BUILD_TESTS AND NOT IMUCAP_SLOW_BUILD AND NOT IMUCAP_TESTS_THREADED_ONLY AND TARGET imucap::runtime
    AND EXISTS ${IMUCAP_DATA_DIR}/motion/cmu_01_01_walk.bvh)
   foreach(seed 1 2)
     add_test(NAME eval_sim_walk_seed${seed}

@@ -1,6 +1,8 @@
 # The FPGA capture core (rtl/, docs/suit.md): its test simulates it with Verilator, every MISO lane wired to an
 # ICM-20948 emulator (libs/icm20948_emu) and the driver's init sequence (libs/icm20948) run through its command path.
-if(NOT IMUCAP_BUILD_TESTS OR NOT TARGET imucap::icm20948_emu OR NOT TARGET imucap::icm20948)
+# The simulation is single-threaded: the ThreadSanitizer build (IMUCAP_TESTS_THREADED_ONLY) has nothing to check.
+if(NOT IMUCAP_BUILD_TESTS OR IMUCAP_TESTS_THREADED_ONLY
+   OR NOT TARGET imucap::icm20948_emu OR NOT TARGET imucap::icm20948)
   return()
 endif()
 

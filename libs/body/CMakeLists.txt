@@ -16,7 +16,7 @@ imucap_add_library(body
   PUBLIC_DEPS imucap::core
   PRIVATE_DEPS nlohmann_json::nlohmann_json)
 
-imucap_add_test(body_tests
+imucap_add_test(body_tests SINGLE_THREADED
   SOURCES
     tests/topology_test.cpp
     tests/configuration_test.cpp

@@ -67,7 +67,7 @@ if(TARGET imucap::fusion_eval)
   list(APPEND fusion_test_sources tests/broad_test.cpp tests/chain_data_test.cpp)
   list(APPEND fusion_test_deps imucap::fusion_eval)
 endif()
-imucap_add_test(fusion_tests SOURCES ${fusion_test_sources} DEPS ${fusion_test_deps})
+imucap_add_test(fusion_tests SINGLE_THREADED SOURCES ${fusion_test_sources} DEPS ${fusion_test_deps})
 if(TARGET fusion_tests AND TARGET imucap::fusion_eval)
   target_compile_definitions(fusion_tests PRIVATE IMUCAP_BROAD_DIR="${IMUCAP_DATA_DIR}/broad"
                                                 IMUCAP_CHAIN_DIR="${IMUCAP_DATA_DIR}/chain")

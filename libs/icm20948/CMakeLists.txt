@@ -9,7 +9,7 @@ imucap_add_library(icm20948
   PUBLIC_DEPS imucap::core)
 
 if(TARGET imucap::icm20948_emu)
-  imucap_add_test(icm20948_tests
+  imucap_add_test(icm20948_tests SINGLE_THREADED
     SOURCES tests/driver_test.cpp
     DEPS imucap::icm20948 imucap::icm20948_emu
     LABELS icm20948

@@ -8,7 +8,7 @@ imucap_add_library(icm20948_emu
   SOURCES src/emulator.cpp
   PUBLIC_DEPS imucap::sim imucap::core)
 
-imucap_add_test(icm20948_emu_tests
+imucap_add_test(icm20948_emu_tests SINGLE_THREADED
   SOURCES tests/emulator_test.cpp
   DEPS imucap::icm20948_emu
   LABELS icm20948

@@ -32,7 +32,7 @@ if(IMUCAP_BUILD_TOOLS)
   target_link_libraries(interact_make_templates PRIVATE imucap::interact imucap::build_flags)
 endif()
 
-imucap_add_test(interact_tests
+imucap_add_test(interact_tests SINGLE_THREADED
   SOURCES
     tests/gesture_test.cpp
     tests/collision_test.cpp

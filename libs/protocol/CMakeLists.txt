@@ -2,7 +2,7 @@ imucap_add_library(protocol
   SOURCES src/messages.cpp src/encode.cpp src/decode.cpp src/stream_decoder.cpp
   PUBLIC_DEPS imucap::core)
 
-imucap_add_test(protocol_tests
+imucap_add_test(protocol_tests SINGLE_THREADED
   SOURCES tests/codec_roundtrip_test.cpp tests/decode_reject_test.cpp
           tests/stream_decoder_test.cpp
   DEPS imucap::protocol

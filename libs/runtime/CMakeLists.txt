@@ -48,7 +48,8 @@ imucap_add_test(runtime_solver_tests
 # not in the -O0 sanitizer build (six minutes each there, where the solver's own tests give the same paths their
 # checks).
 if(NOT IMUCAP_SLOW_BUILD)
-  imucap_add_test(runtime_gap_tests SOURCES tests/data_gap_test.cpp DEPS imucap::runtime imucap::sim LABELS runtime)
+  imucap_add_test(runtime_gap_tests SINGLE_THREADED SOURCES tests/data_gap_test.cpp
+                  DEPS imucap::runtime imucap::sim LABELS runtime)
 endif()
 if(TARGET runtime_solver_tests)
   target_include_directories(runtime_solver_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)  # the consumer slots
