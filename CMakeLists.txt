@@ -10,6 +10,11 @@ set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 option(IMUCAP_WERROR "Treat compiler warnings as errors" OFF)
 option(IMUCAP_BUILD_TESTS "Build the unit and integration tests" ON)
 option(IMUCAP_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+# The development tools: the BROAD and chain evaluation programs, the gesture template writer, the golden recording's
+# writer. No test runs them; the sanitizer presets leave them out.
+option(IMUCAP_BUILD_TOOLS "Build the development tools (libs/*/tools, the golden recording's writer)" ON)
+# The ThreadSanitizer preset: single-threaded code gives it nothing to check.
+option(IMUCAP_TESTS_THREADED_ONLY "Build only the tests of code that runs threads" OFF)
 option(IMUCAP_BUILD_FUZZERS "Build the libFuzzer targets (needs clang)" OFF)
 set(IMUCAP_SANITIZE "" CACHE STRING "Sanitizers to build with: '', 'address,undefined' or 'thread'")
 # The data sets that the tests on real data read (BROAD in broad/, the motion clips in motion/: README, "Data
@@ -49,10 +54,11 @@ if(IMUCAP_BUILD_BENCHMARKS)
 endif()
 
 # In dependency order (docs/architecture.md). A folder joins the build once it has a CMakeLists.txt.
-set(imucap_folders libs/core libs/protocol libs/body libs/fusion libs/link libs/sim libs/icm20948_emu libs/icm20948
-    hw/capture libs/interact libs/gltf libs/runtime api/c apps/imucap apps/suitd)
+set(imucap_folders third_party/asio libs/core libs/protocol libs/body libs/fusion libs/link libs/sim
+    libs/icm20948_emu libs/icm20948 hw/capture libs/interact libs/gltf libs/runtime api/c apps/imucap apps/suitd)
 if(IMUCAP_SUITD_ONLY)
-  set(imucap_folders libs/core libs/protocol libs/body libs/sim libs/icm20948_emu libs/icm20948 apps/suitd)
+  set(imucap_folders third_party/asio libs/core libs/protocol libs/body libs/sim libs/icm20948_emu libs/icm20948
+      apps/suitd)
 endif()
 foreach(dir ${imucap_folders})
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)

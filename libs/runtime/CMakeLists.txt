@@ -48,7 +48,8 @@ imucap_add_test(runtime_solver_tests
 # not in the -O0 sanitizer build (six minutes each there, where the solver's own tests give the same paths their
 # checks).
 if(NOT IMUCAP_SLOW_BUILD)
-  imucap_add_test(runtime_gap_tests SOURCES tests/data_gap_test.cpp DEPS imucap::runtime imucap::sim LABELS runtime)
+  imucap_add_test(runtime_gap_tests SINGLE_THREADED SOURCES tests/data_gap_test.cpp
+                  DEPS imucap::runtime imucap::sim LABELS runtime)
 endif()
 if(TARGET runtime_solver_tests)
   target_include_directories(runtime_solver_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)  # the consumer slots
@@ -75,9 +76,11 @@ if(TARGET runtime_recording_tests)
   target_compile_definitions(runtime_recording_tests PRIVATE
     IMUCAP_RUNTIME_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/tests/data")
   # Writes that recording again and prints its digests (not a test: its output is committed).
-  add_executable(runtime_golden_recording tests/make_golden_recording.cpp)
-  target_link_libraries(runtime_golden_recording PRIVATE imucap::runtime imucap::sim nlohmann_json::nlohmann_json
-                        imucap::build_flags)
+  if(IMUCAP_BUILD_TOOLS)
+    add_executable(runtime_golden_recording tests/make_golden_recording.cpp)
+    target_link_libraries(runtime_golden_recording PRIVATE imucap::runtime imucap::sim nlohmann_json::nlohmann_json
+                          imucap::build_flags)
+  endif()
 endif()
 # The glTF export read back with tinygltf (the files' own checks by the Khronos validator, Blender and three.js are
 # in apps/imucap/tests/cli_gltf_test.cpp).
