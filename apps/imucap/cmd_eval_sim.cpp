@@ -1,6 +1,7 @@
 // imucap eval sim: the simulated suit through the solver, scored against the simulator's ground truth.
 
 #include "app_context.hpp"
+#include "field_options.hpp"
 #include "retarget_option.hpp"
 #include "sim_eval.hpp"
 
@@ -11,6 +12,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <charconv>
 #include <cstdio>
 #include <filesystem>
@@ -29,6 +31,14 @@ void printText(const SimEvalReport& r, const SimEvalOptions& o) {
               "root %s); undriven segments within %.3f deg of the neutral rule\n",
               r.config.c_str(), r.driven.count(), r.scored_segments, r.scored_joints, r.scored_fingertips,
               r.scored_hands, r.root_scored ? "scored" : "not scored", r.undriven_max_deviation_deg);
+  if (!o.magnetic.dipoles.empty() || !o.magnetic.gradient_uT_per_m.isZero()) {
+    std::printf("field: %zu magnet(s), gradient %.3g uT/m, %s; hinge constraints %s\n", o.magnetic.dipoles.size(),
+                o.magnetic.gradient_uT_per_m.norm() / std::sqrt(2.0),
+                o.disturb_calibration ? "during the calibration too" : "from the end of the calibration",
+                o.hinge_constraints ? "on" : "off");
+  } else if (!o.hinge_constraints) {
+    std::printf("hinge constraints off\n");
+  }
   for (const StepReport& s : r.calibration) {
     std::printf("  calibration %-5s %s: %s\n", s.step.c_str(), s.ok ? "done" : "FAILED", s.message.c_str());
   }
@@ -84,6 +94,10 @@ void printJson(const SimEvalReport& r, const SimEvalOptions& o) {
   j["rate_hz"] = o.rate_hz;
   j["error_model"] = std::string(sim::toString(o.sensor.error_model));
   j["config"] = r.config;
+  j["magnets"] = o.magnetic.dipoles.size();
+  j["field_gradient_uT_per_m"] = o.magnetic.gradient_uT_per_m.norm() / std::sqrt(2.0);
+  j["disturb_calibration"] = o.disturb_calibration;
+  j["hinge_constraints"] = o.hinge_constraints;
   j["nodes_fitted"] = r.driven.count();
   j["scored_segments"] = r.scored_segments;
   j["scored_joints"] = r.scored_joints;
@@ -124,6 +138,8 @@ struct EvalSimCli {
   SimEvalOptions options;
   std::string seeds;         ///< --seeds A..B or A,B,C; empty: --seed alone
   std::string retarget_map;  ///< --retarget-map FILE
+  FieldOptions field;        ///< --magnet, --field-gradient
+  std::string hinges = "on";  ///< --hinges on|off
   std::string config = "full";
   std::string error_model = "default";
   bool keep_heading = false;
@@ -355,6 +371,12 @@ int runEvalSim(AppContext& ctx, const EvalSimCli& cli) {
     return map.error().code == ErrorCode::Io ? kExitFailure : kExitUsage;
   }
   o.retarget_map = *map;
+  applyFieldOptions(cli.field, o.magnetic);
+  o.hinge_constraints = cli.hinges == "on";
+  if (!disturbsField(cli.field) && o.disturb_calibration) {
+    std::fprintf(stderr, "imucap eval sim: --disturb-calibration needs --magnet or --field-gradient\n");
+    return kExitUsage;
+  }
   std::vector<std::uint64_t> seeds{o.seed};
   if (!cli.seeds.empty()) {
     auto parsed = parseSeeds(cli.seeds);
@@ -428,6 +450,15 @@ void addEvalSimCommand(CLI::App& app, AppContext& ctx) {
                   "Suit configuration: full, upper, lower, hands, left-hand, right-hand, or a comma-separated list "
                   "of node names; only those channels are present and only the segments they drive are scored")
       ->capture_default_str();
+  addFieldOptions(cmd, cli->field);
+  cmd->add_flag("--disturb-calibration", cli->options.disturb_calibration,
+                "The --magnet and --field-gradient disturbances act during the calibration routine too (by default "
+                "they start with the motion after it: the suit was calibrated in a clean spot)");
+  cmd->add_option("--hinges", cli->hinges,
+                  "The solver's hinge constraints (knees, fingers' middle and end joints keep their axes aligned "
+                  "whatever the magnetometers say): on, or off to compare")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"on", "off"}));
   cmd->add_flag("--keep-heading", cli->keep_heading, "Do not remove the global heading offset before scoring");
   cmd->add_flag("--json", cli->json, "One JSON object instead of the table");
   cmd->add_flag("--check", cli->check,

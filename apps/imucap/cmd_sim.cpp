@@ -1,6 +1,7 @@
 // imucap sim: the simulated suit (device side of the wire) as a command, with fault injection.
 
 #include "app_context.hpp"
+#include "field_options.hpp"
 #include "retarget_option.hpp"
 
 #include "imucap/body/configuration.hpp"
@@ -59,33 +60,9 @@ struct SimOptions {
   std::string truth;                 ///< ground-truth file, empty: none
   std::string error_model = "default";
   bool calibration = false;          ///< the calibration routine in front of the motion
-  std::vector<std::string> magnets;  ///< X,Y,Z[,MX,MY,MZ]
+  FieldOptions field;                ///< --magnet, --field-gradient
   std::string config = "full";       ///< suit configuration: a name or a node list (body/configuration.hpp)
 };
-
-/// "X,Y,Z" (metres) or "X,Y,Z,MX,MY,MZ" (moment in A m^2; default 0,0,1): a ferrous object as a dipole. Each
-/// number is finite and at most kMagnetLimit in size (a kilometre, a moment far beyond any object near a suit).
-constexpr double kMagnetLimit = 1000.0;
-
-std::string parseMagnet(const std::string& text, sim::MagneticDipole& out) {
-  std::vector<double> v;
-  std::string_view rest = text;
-  while (true) {
-    const auto comma = rest.find(',');
-    double x = 0.0;
-    const auto [end, ec] = std::from_chars(rest.data(), rest.data() + std::min(comma, rest.size()), x);
-    if (ec != std::errc{} || end != rest.data() + std::min(comma, rest.size()) || !(std::abs(x) <= kMagnetLimit)) {
-      return "expected X,Y,Z or X,Y,Z,MX,MY,MZ (numbers in [-1000, 1000]: metres, A m^2)";
-    }
-    v.push_back(x);
-    if (comma == std::string_view::npos) break;
-    rest.remove_prefix(comma + 1);
-  }
-  if (v.size() != 3 && v.size() != 6) return "expected 3 numbers (position, m) or 6 (position, moment A m^2)";
-  out.position_m = Vec3(v[0], v[1], v[2]);
-  out.moment_A_m2 = v.size() == 6 ? Vec3(v[3], v[4], v[5]) : Vec3(0.0, 0.0, 1.0);
-  return {};
-}
 
 /// Writes the ground truth of every generated frame: the suit's thread queues the frame events, the command's
 /// thread computes the truth and writes the lines (so the stream's timing does not wait for the file).
@@ -294,9 +271,10 @@ Result<std::shared_ptr<const sim::BodyMotion>> bodyMotionOf(const SimOptions& o,
   auto map = readRetargetMap(o.retarget_map, o.motion);
   if (!map) return map.error();
   if (o.motion == "still" || o.motion == "slow-rotation") {
-    if (!o.truth.empty() || o.calibration || !o.magnets.empty()) {
-      return makeError(ErrorCode::InvalidArgument, "--truth, --calibration and --magnet need a body motion "
-                                                   "(FILE.bvh or builtin:NAME), not --motion " + o.motion);
+    if (!o.truth.empty() || o.calibration || disturbsField(o.field)) {
+      return makeError(ErrorCode::InvalidArgument, "--truth, --calibration, --magnet and --field-gradient need a "
+                                                   "body motion (FILE.bvh or builtin:NAME), not --motion " +
+                                                       o.motion);
     }
     return std::shared_ptr<const sim::BodyMotion>{};
   }
@@ -305,11 +283,7 @@ Result<std::shared_ptr<const sim::BodyMotion>> bodyMotionOf(const SimOptions& o,
   body.seed = o.seed;
   body.calibration_routine = o.calibration;
   body.retarget_map = *map;
-  for (const auto& text : o.magnets) {
-    sim::MagneticDipole d;
-    parseMagnet(text, d);  // checked by the option's validator
-    body.magnetic.dipoles.push_back(d);
-  }
+  applyFieldOptions(o.field, body.magnetic);
   auto motion = sim::BodyMotion::fromSpec(o.motion, body, stop);
   if (!motion) return motion.error();
   return std::make_shared<const sim::BodyMotion>(std::move(motion).value());
@@ -519,15 +493,7 @@ void addSimCommand(CLI::App& app, AppContext& ctx) {
       ->check(CLI::IsMember({"default", "off"}));
   cmd->add_flag("--calibration", options->calibration,
                 "Put the calibration routine (T-pose still, magnetometer moves, T-pose) in front of the motion");
-  cmd->add_option("--magnet", options->magnets,
-                  "A ferrous object near the performer: X,Y,Z in metres (world ENU), optionally ,MX,MY,MZ its "
-                  "dipole moment in A m^2 (default 0,0,1); repeatable")
-      ->check(CLI::Validator(
-          [](std::string& text) {
-            sim::MagneticDipole d;
-            return parseMagnet(text, d);
-          },
-          "X,Y,Z[,MX,MY,MZ]"));
+  addFieldOptions(cmd, options->field);
 
   cmd->add_option("--config", options->config,
                   "Suit configuration: full, upper, lower, hands, left-hand, right-hand, or a comma-separated list "

@@ -211,6 +211,8 @@ Result<SimEvalReport> runSimEval(const SimEvalOptions& o) {
   body.seed = o.seed;
   body.calibration_routine = true;  // builtin:demo and builtin:calibration bring their own
   body.retarget_map = o.retarget_map;
+  body.magnetic = o.magnetic;
+  if (!o.disturb_calibration) body.magnetic.disturbed_from_s = body.calibration.motionStart_s();
   auto motion = sim::BodyMotion::fromSpec(o.motion, body, o.stop);
   if (!motion) return motion.error();
   const auto truth_motion = std::make_shared<const sim::BodyMotion>(std::move(motion).value());
@@ -221,6 +223,7 @@ Result<SimEvalReport> runSimEval(const SimEvalOptions& o) {
   sp.mag_rate_hz = 100;
   sp.ranges = protocol::SensorRanges{16, 2000};
   sp.profile = truth_motion->skeleton().profile();
+  sp.joints.hinges = o.hinge_constraints;
   sim::CalibrationSchedule schedule;
   if (!sim::calibrationSchedule(routine, sp.gyro_calibration_s, sp.mag_calibration_s, sp.pose_calibration_s,
                                 schedule)) {

@@ -26,6 +26,11 @@ struct SimEvalOptions {
   unsigned rate_hz = 200;
   sim::Icm20948Params sensor;    ///< the sensor model (error_model off: an ideal chip); ranges are the solver's
   bool remove_heading = true;    ///< remove one global heading offset before scoring
+  sim::MagneticEnvironment magnetic;  ///< the field (--magnet, --field-gradient); the Earth's alone by default
+  /// The disturbances in `magnetic` act during the calibration routine too (--disturb-calibration); by default
+  /// they start with the motion after it (the suit calibrated in a clean spot).
+  bool disturb_calibration = false;
+  bool hinge_constraints = true;      ///< the solver's hinge constraints (runtime::JointConstraintParams)
   /// The suit configuration: the nodes fitted (body/configuration.hpp). Only their channels are present in the
   /// frames; only the segments they drive are scored.
   body::NodeMask nodes = body::allNodesMask();

@@ -50,6 +50,11 @@ imucap_add_test(runtime_solver_tests
 if(NOT IMUCAP_SLOW_BUILD)
   imucap_add_test(runtime_gap_tests SOURCES tests/data_gap_test.cpp DEPS imucap::runtime imucap::sim LABELS runtime)
 endif()
+# The hinge constraints in a disturbed field: two solvers through the whole routine per test (optimised builds).
+if(NOT IMUCAP_SLOW_BUILD)
+  imucap_add_test(runtime_joint_tests SINGLE_THREADED SOURCES tests/joint_constraint_test.cpp
+                  DEPS imucap::runtime imucap::sim LABELS runtime)
+endif()
 if(TARGET runtime_solver_tests)
   target_include_directories(runtime_solver_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)  # the consumer slots
 endif()

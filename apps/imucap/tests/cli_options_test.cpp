@@ -197,6 +197,28 @@ TEST_F(CliOptions, AValueInRangeStillWorks) {
   EXPECT_EQ(*code, 0) << sim.err();
 }
 
+TEST_F(CliOptions, TheFieldDisturbancesAreCheckedBeforeAnythingRuns) {
+  struct Case {
+    std::vector<std::string> args;
+    const char* says;
+  };
+  const std::vector<Case> cases = {
+      {{"eval", "sim", "--field-gradient", "101"}, "--field-gradient"},
+      {{"eval", "sim", "--magnet", "1,2"}, "expected 3 numbers"},
+      {{"eval", "sim", "--magnet", "1,2,x"}, "expected X,Y,Z"},
+      {{"eval", "sim", "--disturb-calibration"}, "--disturb-calibration needs --magnet or --field-gradient"},
+      {{"eval", "sim", "--hinges", "maybe"}, "--hinges"},
+      {{"sim", "--motion", "still", "--field-gradient", "5", "--no-broadcast", "--no-flash"},
+       "--field-gradient need a body motion"},
+  };
+  for (const Case& c : cases) {
+    const Ran ran = run(c.args);
+    ASSERT_TRUE(ran.code) << joined(c.args) << ": the command started";
+    EXPECT_NE(*ran.code, 0) << joined(c.args);
+    EXPECT_NE(ran.err.find(c.says), std::string::npos) << joined(c.args) << ": " << ran.err;
+  }
+}
+
 TEST(DurationOf, HoldsTheLongestAllowedValueAndClampsTheRest) {
   EXPECT_EQ(app::durationOf(app::kMaxSeconds), std::chrono::seconds(7 * 24 * 3600));
   EXPECT_EQ(app::durationOf(0.25), std::chrono::milliseconds(250));

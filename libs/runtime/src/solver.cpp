@@ -66,6 +66,7 @@ SolverImpl::SolverImpl(const SolverParams& params, interact::GestureModel model,
   interaction_.emplace(std::move(scene), model_, params_.interaction);
   filters_.assign(kNodeCount, fusion::OrientationFilter(filterRates(params_), params_.filter));
   return_t_.fill(-1.0);
+  hinge_t_s_.fill(-1.0);
   const auto& objects = interaction_->scene().objects;
   for (std::size_t i = 0; i < std::min(objects.size(), kMaxObjects); ++i) positions_before_[i] = objects[i].position_m;
 }
@@ -108,6 +109,7 @@ void SolverImpl::solve(const protocol::DataFrame& frame, Snapshot& out) {
   run_.beginFrame(t_s);
   solveSensors(frame, out);
   if (auto outcome = run_.endFrame(t_s, params_, calibration_)) applyOutcome(*outcome);
+  constrainHinges();
 
   holdAndReturn(t_s);
   q_world_segment_ = body::completeOrientations(driven_, held_, params_.undriven);
@@ -149,6 +151,68 @@ void SolverImpl::holdAndReturn(double t_s) {
       held_.return_weight[n] = 1.0;
       return_t_[n] = -1.0;
     }
+  }
+}
+
+void SolverImpl::alignmentChanged() {
+  hinges_ = run_.hinges();
+  hinge_heading_rad_.fill(0.0);
+  hinge_t_s_.fill(-1.0);
+}
+
+void SolverImpl::constrainHinges() {
+  if (!params_.joints.hinges || !alignment_) return;
+  const double tau_s = std::max(params_.joints.hinge_heading_tau_s, 1e-3);
+  const auto turn = [](double rad) { return Quat::fromAxisAngle(Vec3::UnitZ(), rad); };
+  // Segments joined by hinges form a group (a thigh and its shank; a finger's three phalanges) whose headings
+  // relative to each other the hinges give; the group as a whole keeps the mean of its sensors' own headings.
+  std::array<std::size_t, kNodeCount> group{};
+  std::array<double, kNodeCount> group_sum_rad{};
+  std::array<int, kNodeCount> group_size{};
+  for (const body::NodeId node : body::nodesInTreeOrder()) {
+    const std::size_t n = body::index(node);
+    group[n] = n;
+    if (!driven_[n]) continue;
+    const std::optional<Vec3> axis_segment = body::Skeleton::hingeAxis(node);
+    const std::optional<body::NodeId> parent = body::parentOf(node);
+    if (!axis_segment || !parent) {
+      ++group_size[n];
+      continue;
+    }
+    const std::size_t p = body::index(*parent);
+    if (!driven_[p] || !alignment_->q_segment_sensor[n] || !alignment_->q_segment_sensor[p]) {
+      ++group_size[n];
+      continue;
+    }
+    // The axis in each sensor's frame: as the Mag step measured it, else the skeleton's through the mounting.
+    const Quat mount_parent = mountingOf(p);
+    const Quat mount_child = mountingOf(n);
+    const Vec3 axis_parent_sensor =
+        hinges_.by_child[n] ? hinges_.by_child[n]->axis_parent_sensor : mount_parent.inverse() * *axis_segment;
+    const Vec3 axis_child_sensor =
+        hinges_.by_child[n] ? hinges_.by_child[n]->axis_child_sensor : mount_child.inverse() * *axis_segment;
+    // Both views of the axis in the world: the parent's as corrected already (parents come first), the child's
+    // with its correction so far.
+    const Vec3 a_parent = *driven_[p] * mount_parent * axis_parent_sensor;
+    const Vec3 a_child = turn(hinge_heading_rad_[n]) * (*driven_[n] * mount_child * axis_child_sensor);
+    const double weight = std::hypot(a_parent.x(), a_parent.y()) * std::hypot(a_child.x(), a_child.y());
+    const double dt_s = hinge_t_s_[n] >= 0.0 ? std::clamp(t_s_ - hinge_t_s_[n], 0.0, tau_s) : 0.0;
+    hinge_t_s_[n] = t_s_;
+    if (weight > 1e-6 && dt_s > 0.0) {
+      // The turn about the vertical that lays the child's horizontal view of the axis onto the parent's.
+      const double error_rad = std::atan2(a_child.x() * a_parent.y() - a_child.y() * a_parent.x(),
+                                          a_child.x() * a_parent.x() + a_child.y() * a_parent.y());
+      hinge_heading_rad_[n] = std::remainder(hinge_heading_rad_[n] + dt_s / tau_s * weight * error_rad, 2.0 * kPi);
+    }
+    driven_[n] = turn(hinge_heading_rad_[n]) * *driven_[n];
+    group[n] = group[p];
+    group_sum_rad[group[n]] += hinge_heading_rad_[n];
+    ++group_size[group[n]];
+  }
+  for (std::size_t n = 0; n < kNodeCount; ++n) {
+    const std::size_t g = group[n];
+    if (!driven_[n] || group_size[g] < 2) continue;
+    driven_[n] = turn(-group_sum_rad[g] / group_size[g]) * *driven_[n];
   }
 }
 
@@ -372,10 +436,14 @@ void SolverImpl::applyOutcome(const CalibrationRun::Outcome& outcome) {
     // longer fits them.
     if (heading_source_changed && alignment_) {
       alignment_.reset();
+      alignmentChanged();
       run_.appendMessage("; repeat the pose step");
     }
   }
-  if (outcome.alignment) alignment_ = outcome.alignment;
+  if (outcome.alignment) {
+    alignment_ = outcome.alignment;
+    alignmentChanged();
+  }
   if (outcome.rerun_filters) run_.releaseSamples();
 }
 
@@ -426,17 +494,22 @@ Status SolverImpl::applyOne(const SetCalibration& c) {
     return makeError(ErrorCode::InvalidArgument,
                      fmt::format("channel {} is out of range (0..{})", c.channel.number(), body::kChannelCount - 1));
   }
-  if (setCalibration(c.channel, c.calibration)) alignment_.reset();
+  if (setCalibration(c.channel, c.calibration)) {
+    alignment_.reset();
+    alignmentChanged();
+  }
   return ok();
 }
 
 Status SolverImpl::applyOne(const ResetAlignment&) {
   alignment_.reset();
+  alignmentChanged();
   return ok();
 }
 
 Status SolverImpl::applyOne(const SetAlignment& c) {
   alignment_ = c.alignment;
+  alignmentChanged();
   return ok();
 }
 

@@ -85,6 +85,8 @@ class CalibrationRun {
   void releaseSamples();
   /// The Mag step's samples of one channel.
   std::span<const KeptSample> kept(body::Channel channel) const { return kept_[channel]; }
+  /// The hinge axes of the last Mag step (none before one).
+  const body::HingeAxes& hinges() const { return hinges_; }
 
  private:
   std::optional<Outcome> finish(const SolverParams& params, const body::ByChannel<fusion::SensorCalibration>& current);
@@ -179,6 +181,10 @@ class SolverImpl {
   body::HandAnchors placeHands(const Vec3& root_m);
   /// Segments whose data stopped are held; ones whose data came back after a gap turn back (held_).
   void holdAndReturn(double t_s);
+  /// A new alignment (or none): the hinge constraints start again from it, with the last Mag step's axes.
+  void alignmentChanged();
+  /// The hinge constraints (JointConstraintParams) on this frame's driven segments, parents before children.
+  void constrainHinges();
 
   SolverParams params_;
   RawScale scale_;
@@ -198,6 +204,9 @@ class SolverImpl {
   std::array<std::optional<Quat>, kNodeCount> display_turn_{};
   std::optional<body::Alignment> alignment_;
   CalibrationRun run_;
+  body::HingeAxes hinges_;  ///< the axes the hinge constraints use (the Mag step's, taken with the alignment)
+  std::array<double, kNodeCount> hinge_heading_rad_{};  ///< each hinge child's turn about the vertical
+  std::array<double, kNodeCount> hinge_t_s_{};          ///< the frame time of its last correction (-1: none yet)
   std::array<fusion::OrientationFilterState, kNodeCount> step_start_filters_{};  ///< by node, as a step began
   std::optional<CalibrationUpdate> pending_update_;
   std::array<std::optional<body::HandPose>, 2> hand_poses_{};  ///< tracker poses, [0] left, [1] right

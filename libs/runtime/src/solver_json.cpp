@@ -151,6 +151,7 @@ void fields(P& p, V&& v) {
   v("gyro_sensitivity", p.gyro_sensitivity);
   v("fit_hinge_axes", p.fit_hinge_axes);
   v("hinge_axes", p.hinge_axes);
+  v("joints", p.joints);
   v("stillness", p.stillness);
   v("use_uncalibrated_mag", p.use_uncalibrated_mag);
 }
@@ -174,6 +175,12 @@ void fields(P& p, V&& v) {
   v("hysteresis_m", p.hysteresis_m);
   v("floor_height_m", p.floor_height_m);
   v("start_xy_m", p.start_xy_m);
+}
+
+template <FieldsOf<JointConstraintParams> P, typename V>
+void fields(P& p, V&& v) {
+  v("hinges", p.hinges);
+  v("hinge_heading_tau_s", p.hinge_heading_tau_s);
 }
 
 template <FieldsOf<DataGapParams> P, typename V>

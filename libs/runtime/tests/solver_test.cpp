@@ -492,6 +492,8 @@ SolverParams everyFieldChanged() {
   p.gaps.reacquire_after_s = changed(p.gaps.reacquire_after_s);
   p.gaps.return_blend_s = changed(p.gaps.return_blend_s);
   p.gaps.lost_after_s = changed(p.gaps.lost_after_s);
+  p.joints.hinges = !p.joints.hinges;
+  p.joints.hinge_heading_tau_s = changed(p.joints.hinge_heading_tau_s);
   p.hand_placement.wrist_m = {Vec3(-0.1, 1.0 / 3.0, 1.2), Vec3(0.1, 1.0 / 7.0, 1.1)};
   p.hand_placement.default_offset_m = Vec3(0.4, 0.2, 1.0 / 9.0);
 
@@ -539,6 +541,7 @@ TEST(SolverJson, EveryFieldOfTheParamsIsWrittenAndReadBackExactly) {
   expectEveryFieldWritten<interact::HandColliderParams>(defaults["interaction"], "colliders");
   expectEveryFieldWritten<body::UndrivenParams>(defaults, "undriven");
   expectEveryFieldWritten<DataGapParams>(defaults, "gaps");
+  expectEveryFieldWritten<JointConstraintParams>(defaults, "joints");
   expectEveryFieldWritten<fusion::GyroBiasParams>(defaults, "gyro_bias");
   expectEveryFieldWritten<fusion::MagFitParams>(defaults, "mag_fit");
   expectEveryFieldWritten<fusion::GyroSensitivityParams>(defaults, "gyro_sensitivity");

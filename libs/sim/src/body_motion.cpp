@@ -211,6 +211,7 @@ std::optional<GestureState> BodyMotion::gestureOf(body::Side side, double t_s) c
 BodyMotion::Instant BodyMotion::evaluate(double t_s) const {
   BodyPose pose = track_->pose(t_s);
   Instant out;
+  out.t_s = t_s;
   const body::NodeMask driven = track_->driven();
   bool cycle = false;
   for (const body::Side side : {body::Side::Left, body::Side::Right}) {
@@ -255,7 +256,7 @@ SensorKinematics BodyMotion::sensorKinematics(const Instant& before, const Insta
   const Vec3 position = sensorPosition(now, m);
   k.linear_acceleration_world_m_s2 = (sensorPosition(after, m) - 2.0 * position + sensorPosition(before, m)) / (h * h);
   k.position_m = position;
-  k.field_world_uT = magneticField_uT(params_.magnetic, position);
+  k.field_world_uT = magneticField_uT(params_.magnetic, position, now.t_s);
   return k;
 }
 

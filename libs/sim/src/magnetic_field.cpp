@@ -33,8 +33,20 @@ Vec3 dipoleField_uT(const MagneticDipole& dipole, const Vec3& position_m) {
   return kMu0Over4Pi_uT_m3_per_A_m2 * (3.0 * m.dot(u) * u - m) / (distance * distance * distance);
 }
 
-Vec3 magneticField_uT(const MagneticEnvironment& environment, const Vec3& position_m) {
+Mat3 horizontalGradient(double percent_per_m, const EarthFieldParams& earth) {
+  const double s = percent_per_m / 100.0 * earth.total_uT / std::sqrt(2.0);
+  Mat3 g = Mat3::Zero();
+  g(0, 0) = s;
+  g(0, 1) = s;
+  g(1, 0) = s;
+  g(1, 1) = -s;
+  return g;
+}
+
+Vec3 magneticField_uT(const MagneticEnvironment& environment, const Vec3& position_m, double t_s) {
   Vec3 b = earthField_uT(environment.earth);
+  if (t_s < environment.disturbed_from_s) return b;
+  b += environment.gradient_uT_per_m * (position_m - environment.gradient_origin_m);
   for (const MagneticDipole& d : environment.dipoles) b += dipoleField_uT(d, position_m);
   return b;
 }

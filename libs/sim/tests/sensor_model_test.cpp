@@ -349,6 +349,30 @@ TEST(Icm20948Model, IsDeterministicPerSeedAndChannel) {
   EXPECT_EQ(a.errors().mag_hard_iron_uT, b.errors().mag_hard_iron_uT);
 }
 
+TEST(MagneticField, AHorizontalGradientTurnsTheHeadingBetweenPointsApartAndHasNoSources) {
+  MagneticEnvironment env;
+  env.gradient_uT_per_m = horizontalGradient(20.0, env.earth);
+  env.gradient_origin_m = Vec3(1.0, 2.0, 0.0);
+  const Mat3& g = env.gradient_uT_per_m;
+  EXPECT_NEAR(g.trace(), 0.0, 1e-12);                   // no divergence
+  EXPECT_NEAR((g - g.transpose()).norm(), 0.0, 1e-12);  // no curl
+  const Vec3 earth = earthField_uT(env.earth);
+  EXPECT_NEAR((magneticField_uT(env, env.gradient_origin_m) - earth).norm(), 0.0, 1e-12);
+  const auto heading_deg = [](const Vec3& b) { return kDegPerRad * std::atan2(b.x(), b.y()); };
+  double largest_turn_deg = 0.0;
+  for (int k = 0; k < 8; ++k) {
+    // 20 cm from the origin in any horizontal direction: the field changes by 20 % of 49 uT per metre.
+    const double a = k * kPi / 4.0;
+    const Vec3 p = env.gradient_origin_m + 0.2 * Vec3(std::cos(a), std::sin(a), 0.0);
+    const Vec3 b = magneticField_uT(env, p);
+    EXPECT_NEAR((b - earth).norm(), 0.2 * 0.2 * env.earth.total_uT, 1e-9) << k;
+    EXPECT_NEAR(b.z(), earth.z(), 1e-12);
+    largest_turn_deg = std::max(largest_turn_deg, std::abs(heading_deg(b) - heading_deg(earth)));
+  }
+  EXPECT_GT(largest_turn_deg, 4.0);
+  EXPECT_LT(largest_turn_deg, 5.5);
+}
+
 TEST(MagneticField, ADipoleAddsItsFieldNearItAndLittleFarAway) {
   MagneticEnvironment env;
   env.dipoles.push_back(MagneticDipole{Vec3(1.0, 0.0, 1.0), Vec3(0.0, 0.0, 1.0), 0.05});

@@ -45,6 +45,19 @@ struct DataGapParams {
   double lost_after_s = 1.0;
 };
 
+/// The joints' constraints on the live segments (docs/runtime.md, "Joint constraints"). Indoors the field differs
+/// from one sensor to the next (steel in the floor, a magnet near a hand), and each filter's heading follows its own
+/// magnetometer. A hinge joint (the knees, the fingers' middle and end joints: body::Skeleton::hingeAxis) fixes its
+/// child's heading relative to its parent without any field: its axis is one line in the world, seen by both
+/// sensors. After an alignment, each hinge's child turns about the vertical towards the heading that lays its view
+/// of the axis onto its parent's (the axes the Mag step measured, else the skeleton's through the mountings).
+struct JointConstraintParams {
+  bool hinges = true;
+  /// Time constant of a hinge's heading correction, s: each frame turns the child by dt / tau * weight of the way,
+  /// the weight being how horizontal the axis is seen from both sensors (0..1: a vertical axis says nothing).
+  double hinge_heading_tau_s = 0.5;
+};
+
 struct SolverParams {
   double sample_rate_hz = 200.0;            ///< the suit's rate (Hello); the filters' sample rate
   std::uint8_t mag_rate_hz = 100;           ///< the magnetometer's (Hello); the filters' field rate
@@ -75,6 +88,7 @@ struct SolverParams {
   /// has no axis (the step still succeeds).
   bool fit_hinge_axes = true;
   fusion::HingeAxisParams hinge_axes;
+  JointConstraintParams joints;             ///< hinge constraints on the live segments
   body::StillnessParams stillness;          ///< TPose/NPose step: how still the pose must be held
   /// false (default): a channel's magnetometer is used (9-axis) only once it has a hard/soft-iron calibration;
   /// before that it runs 6-axis, since an uncalibrated field (hundreds of uT of hard iron) gives a wrong heading.

@@ -173,6 +173,7 @@ class BodyMotion final : public MotionSource {
 
  private:
   struct Instant {
+    double t_s = 0.0;
     body::SegmentOrientations q_world_segment;
     body::JointPositions joints;
     std::array<std::optional<GestureState>, 2> gestures{};

@@ -1,6 +1,7 @@
 #pragma once
-// The magnetic field the suit's sensors sit in: the Earth's field, plus optional disturbances near simulated ferrous
-// objects (point dipoles). World frame ENU (x east, y north, z up), metres, microtesla.
+// The magnetic field the suit's sensors sit in: the Earth's field, plus optional disturbances: simulated ferrous
+// objects (point dipoles) and a field that changes across the room (a constant gradient, as near steel in a floor or
+// a building's frame). World frame ENU (x east, y north, z up), metres, microtesla.
 
 #include "imucap/core/math.hpp"
 
@@ -31,11 +32,26 @@ struct MagneticDipole {
 struct MagneticEnvironment {
   EarthFieldParams earth;
   std::vector<MagneticDipole> dipoles;  ///< empty: the Earth's field alone, the same everywhere
+  /// A constant gradient: the field at p adds gradient_uT_per_m * (p - gradient_origin_m). A field without
+  /// sources where it is measured has a symmetric, traceless gradient (horizontalGradient() makes one).
+  Mat3 gradient_uT_per_m = Mat3::Zero();
+  Vec3 gradient_origin_m = Vec3::Zero();
+  /// The dipoles and the gradient act from this motion time on (0: always): a performer who calibrated in a clean
+  /// spot and met the disturbances afterwards, on a motion that stays in one place.
+  double disturbed_from_s = 0.0;
 };
+
+/// A gradient under which the horizontal field changes by `percent_per_m` % of the Earth's total field per metre of
+/// horizontal distance, in whichever direction one moves: (s / sqrt 2) [[1, 1, 0], [1, -1, 0], [0, 0, 0]] with
+/// s = percent_per_m / 100 * total_uT (symmetric and traceless). The change turns the field's horizontal direction
+/// for every direction of travel, so two segments a few tens of centimetres apart read different headings (20 % per
+/// metre in a 49 uT field with a 21 uT horizontal part: up to 5 deg between two points 20 cm apart, 17 deg at 70 cm).
+Mat3 horizontalGradient(double percent_per_m, const EarthFieldParams& earth);
 
 /// The field of one dipole at `position_m`, uT.
 Vec3 dipoleField_uT(const MagneticDipole& dipole, const Vec3& position_m);
-/// The total field at `position_m` (Earth plus every dipole), uT.
-Vec3 magneticField_uT(const MagneticEnvironment& environment, const Vec3& position_m);
+/// The total field at `position_m` at motion time `t_s` (Earth, plus every dipole and the gradient from
+/// disturbed_from_s on), uT.
+Vec3 magneticField_uT(const MagneticEnvironment& environment, const Vec3& position_m, double t_s = 0.0);
 
 }  // namespace imucap::sim
