@@ -5,4 +5,4 @@ imucap_add_library(gltf
   PUBLIC_DEPS imucap::body imucap::core
   PRIVATE_DEPS TinyGLTF::TinyGLTF)
 
-imucap_add_test(gltf_tests SOURCES tests/gltf_export_test.cpp DEPS imucap::gltf TinyGLTF::TinyGLTF LABELS gltf)
+imucap_add_test(gltf_tests SINGLE_THREADED SOURCES tests/gltf_export_test.cpp DEPS imucap::gltf TinyGLTF::TinyGLTF LABELS gltf)
