@@ -8,8 +8,10 @@
 #include "imucap/core/result.hpp"
 #include "imucap/sim/body_motion.hpp"
 
+#include <cstddef>
 #include <memory>
 #include <string_view>
+#include <vector>
 
 namespace imucap::sim {
 
@@ -29,6 +31,13 @@ struct ClipTrackParams {
 /// rest pose far from frame 1 (the CMU conversions start with one).
 Result<std::shared_ptr<const BodyTrack>> makeClipTrack(const body::BvhClip& clip, const body::Skeleton& skeleton,
                                                        const ClipTrackParams& params);
+
+/// Mends a clip's flips, in place: a driven segment that turns more than 100 deg from one frame to the next and
+/// turns back as far within 0.5 s, to within 60 deg of where it left (an animation tool's solver that chose the other
+/// side of a gimbal or an IK ambiguity for a few frames: no body does that, and no gyroscope could follow), goes
+/// from where it left to where it came back by slerp instead. A jump that does not come back is left as it is.
+/// Returns how many flips were mended. makeClipTrack() runs it on every clip.
+std::size_t repairFlips(std::vector<BodyPose>& frames, const body::NodeMask& driven, double frame_s);
 
 /// The calibration routine (performances.hpp) facing `heading_rad`; after its end the T-pose is held.
 std::shared_ptr<const BodyTrack> makeCalibrationTrack(const body::Skeleton& skeleton, double heading_rad,

@@ -17,6 +17,14 @@ using Pose = BodyPose;
 /// Frame 0 is taken for a rest pose (and dropped) when some driven segment turns more than this to frame 1.
 constexpr double kRestFrameJump_rad = degToRad(20.0);
 
+/// A segment that turns more than this from one frame to the next has flipped: no body turns a segment 100 deg in a
+/// frame (at 30 frames/s that is 3000 deg/s; the clips that do it flip by 170-180 deg at 120 frames/s, where an
+/// animation tool's solver chose the other side of a gimbal or an IK ambiguity).
+constexpr double kFlipStep_rad = degToRad(100.0);
+/// A flip that turns back within this long, to within kFlipReturn_rad of where it left, is a glitch of the clip.
+constexpr double kMaxFlip_s = 0.5;
+constexpr double kFlipReturn_rad = degToRad(60.0);
+
 double smoothstep(double x) { return x * x * (3.0 - 2.0 * x); }
 
 long floorDiv(long a, long b) {
@@ -86,6 +94,35 @@ Pose lerpPose(const Pose& a, const Pose& b, double w) {
 
 }  // namespace
 
+std::size_t repairFlips(std::vector<BodyPose>& frames, const body::NodeMask& driven, double frame_s) {
+  const auto longest = static_cast<std::size_t>(std::max(1.0, std::floor(kMaxFlip_s / frame_s)));
+  std::size_t repaired = 0;
+  for (std::size_t n = 0; n < body::kNodeCount; ++n) {
+    if (!driven.test(n)) continue;
+    const auto q = [&](std::size_t f) -> Quat& { return frames[f].q_world_segment[n]; };
+    for (std::size_t k = 1; k < frames.size(); ++k) {
+      if (q(k - 1).angleTo(q(k)) <= kFlipStep_rad) continue;
+      // The flip back: the first step as large within `longest` frames, landing near where the segment left.
+      std::size_t back = 0;
+      for (std::size_t m = k + 1; m < frames.size() && m <= k + longest; ++m) {
+        if (q(m - 1).angleTo(q(m)) > kFlipStep_rad) {
+          if (q(k - 1).angleTo(q(m)) < kFlipReturn_rad) back = m;
+          break;
+        }
+      }
+      if (back == 0) continue;  // not a glitch that returns: left as the clip has it
+      const Quat before = q(k - 1);
+      const Quat after = q(back);
+      for (std::size_t f = k; f < back; ++f) {
+        q(f) = Quat::slerp(before, after, static_cast<double>(f - k + 1) / static_cast<double>(back - k + 1));
+      }
+      ++repaired;
+      k = back;
+    }
+  }
+  return repaired;
+}
+
 Result<std::shared_ptr<const BodyTrack>> makeClipTrack(const body::BvhClip& clip, const body::Skeleton& skeleton,
                                                        const ClipTrackParams& params) {
   if (clip.frame_count < 2) {
@@ -117,6 +154,7 @@ Result<std::shared_ptr<const BodyTrack>> makeClipTrack(const body::BvhClip& clip
     }
     if (jump > kRestFrameJump_rad) frames.erase(frames.begin());
   }
+  repairFlips(frames, driven, clip.frame_time_s);
   // The root starts on the spot: above the world origin, at the clip's height.
   const Vec3 start_xy(frames.front().root_m.x(), frames.front().root_m.y(), 0.0);
   for (Pose& p : frames) p.root_m -= start_xy;

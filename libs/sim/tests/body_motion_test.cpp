@@ -2,6 +2,8 @@
 
 #include "imucap/sim/body_motion.hpp"
 
+#include "body_tracks.hpp"
+
 #include "imucap/body/bvh.hpp"
 #include "imucap/body/bvh_export.hpp"
 #include "imucap/body/kinematics.hpp"
@@ -70,6 +72,36 @@ class StillTrack final : public BodyTrack {
   }
   body::NodeMask driven() const override { return body::allNodesMask(); }
 };
+
+TEST(ClipFlips, AFlipThatTurnsBackIsMendedAndARealTurnOrALastingJumpIsNot) {
+  // 120 frames/s: node 1 turns steadily (3 deg per frame, 360 deg/s), node 2 flips 175 deg for 8 frames and back,
+  // node 3 jumps 150 deg and stays there.
+  constexpr double kFrame_s = 1.0 / 120.0;
+  std::vector<BodyPose> frames(200);
+  for (std::size_t f = 0; f < frames.size(); ++f) {
+    const double t = static_cast<double>(f);
+    frames[f].q_world_segment[1] = Quat::fromAxisAngle(Vec3::UnitZ(), degToRad(3.0 * t));
+    const Quat wave = Quat::fromAxisAngle(Vec3::UnitX(), degToRad(20.0 * std::sin(t / 30.0)));
+    const bool flipped = f >= 50 && f < 58;
+    frames[f].q_world_segment[2] = flipped ? wave * Quat::fromAxisAngle(Vec3::UnitY(), degToRad(175.0)) : wave;
+    frames[f].q_world_segment[3] = Quat::fromAxisAngle(Vec3::UnitY(), f >= 100 ? degToRad(150.0) : 0.0);
+  }
+  const std::vector<BodyPose> before = frames;
+  body::NodeMask driven;
+  driven.set(1).set(2).set(3);
+  EXPECT_EQ(repairFlips(frames, driven, kFrame_s), 1u);
+  double largest_step_deg = 0.0;
+  for (std::size_t f = 1; f < frames.size(); ++f) {
+    largest_step_deg = std::max(largest_step_deg,
+                                radToDeg(frames[f - 1].q_world_segment[2].angleTo(frames[f].q_world_segment[2])));
+    EXPECT_TRUE(frames[f].q_world_segment[1].isApprox(before[f].q_world_segment[1])) << f;
+    EXPECT_TRUE(frames[f].q_world_segment[3].isApprox(before[f].q_world_segment[3])) << f;
+    if (f < 50 || f >= 58) {
+      EXPECT_TRUE(frames[f].q_world_segment[2].isApprox(before[f].q_world_segment[2])) << f;
+    }
+  }
+  EXPECT_LT(largest_step_deg, 2.0);  // through the mended stretch as smoothly as the motion around it
+}
 
 TEST(BodyMotion, GyroscopeIntegratesBackToTheTrueOrientationInIdle) {
   BodyMotionParams cycle;
