@@ -130,6 +130,31 @@ TEST_P(SimEvalConfigurations, CalibratesSolvesAndMatchesTheFullSuitOnItsSegments
               r.finger_joint_rms_deg, r.fingertip_rms_mm);
 }
 
+// A clip on which the Mag step fits only 9 of the 16 finger hinges (seed 1), one of them with one side's axis the
+// other way round: the solver's hinge constraints turned that finger half a turn (finger joints 38.5 deg RMS, 3.55
+// without the constraints) before they took an axis for a line.
+TEST(SimEvalClips, AHingeAxisFittedTheOtherWayRoundTurnsNoFinger) {
+  const std::filesystem::path clip = std::filesystem::path(IMUCAP_MOTION_DATA_DIR) / "cmu" / "60_10_daz_scaled.bvh";
+  if (!std::filesystem::exists(clip)) GTEST_SKIP() << clip << " is not there (README, \"Data sets\")";
+  SimEvalOptions o;
+  o.motion = clip.string();
+  o.seed = 1;
+  o.duration_s = 10.0;
+  auto with = runSimEval(o);
+  ASSERT_TRUE(with) << with.error().message;
+  o.hinge_constraints = false;
+  auto without = runSimEval(o);
+  ASSERT_TRUE(without) << without.error().message;
+  std::printf("[ figures  ] 60_10 seed 1: finger joints %.2f deg RMS with the hinge constraints, %.2f without\n",
+              with->finger_joint_rms_deg, without->finger_joint_rms_deg);
+  EXPECT_LT(with->finger_joint_rms_deg, without->finger_joint_rms_deg + 0.3);
+  for (std::size_t n = 0; n < body::kNodeCount; ++n) {
+    if (with->joint_scored[n]) {
+      EXPECT_LT(with->joint_rms_deg[n], 15.0) << body::nodeName(body::nodeAt(n));
+    }
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Named, SimEvalConfigurations, ::testing::ValuesIn(body::kSuitConfigurations),
                          [](const ::testing::TestParamInfo<SuitConfiguration>& param_info) {
                            std::string name(body::toString(param_info.param));

@@ -199,10 +199,15 @@ void SolverImpl::constrainHinges() {
     const double dt_s = hinge_t_s_[n] >= 0.0 ? std::clamp(t_s_ - hinge_t_s_[n], 0.0, tau_s) : 0.0;
     hinge_t_s_[n] = t_s_;
     if (weight > 1e-6 && dt_s > 0.0) {
-      // The turn about the vertical that lays the child's horizontal view of the axis onto the parent's.
-      const double error_rad = std::atan2(a_child.x() * a_parent.y() - a_child.y() * a_parent.x(),
-                                          a_child.x() * a_parent.x() + a_child.y() * a_parent.y());
-      hinge_heading_rad_[n] = std::remainder(hinge_heading_rad_[n] + dt_s / tau_s * weight * error_rad, 2.0 * kPi);
+      // The turn about the vertical that lays the child's horizontal view of the axis onto the parent's line: an
+      // axis is a line, and a fit may give one side's direction the other way round, so the error is taken within
+      // +-90 deg (an axis seen the opposite way round asks for no turn, not for half a turn).
+      const double error_rad = std::remainder(std::atan2(a_child.x() * a_parent.y() - a_child.y() * a_parent.x(),
+                                                         a_child.x() * a_parent.x() + a_child.y() * a_parent.y()),
+                                              kPi);
+      const double limit_rad = params_.joints.max_hinge_turn_rad;
+      hinge_heading_rad_[n] =
+          std::clamp(hinge_heading_rad_[n] + dt_s / tau_s * weight * error_rad, -limit_rad, limit_rad);
     }
     driven_[n] = turn(hinge_heading_rad_[n]) * *driven_[n];
     group[n] = group[p];

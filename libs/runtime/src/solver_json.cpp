@@ -181,6 +181,7 @@ template <FieldsOf<JointConstraintParams> P, typename V>
 void fields(P& p, V&& v) {
   v("hinges", p.hinges);
   v("hinge_heading_tau_s", p.hinge_heading_tau_s);
+  v("max_hinge_turn_rad", p.max_hinge_turn_rad);
 }
 
 template <FieldsOf<DataGapParams> P, typename V>

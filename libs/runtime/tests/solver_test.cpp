@@ -494,6 +494,7 @@ SolverParams everyFieldChanged() {
   p.gaps.lost_after_s = changed(p.gaps.lost_after_s);
   p.joints.hinges = !p.joints.hinges;
   p.joints.hinge_heading_tau_s = changed(p.joints.hinge_heading_tau_s);
+  p.joints.max_hinge_turn_rad = changed(p.joints.max_hinge_turn_rad);
   p.hand_placement.wrist_m = {Vec3(-0.1, 1.0 / 3.0, 1.2), Vec3(0.1, 1.0 / 7.0, 1.1)};
   p.hand_placement.default_offset_m = Vec3(0.4, 0.2, 1.0 / 9.0);
 

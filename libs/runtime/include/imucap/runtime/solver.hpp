@@ -56,6 +56,9 @@ struct JointConstraintParams {
   /// Time constant of a hinge's heading correction, s: each frame turns the child by dt / tau * weight of the way,
   /// the weight being how horizontal the axis is seen from both sensors (0..1: a vertical axis says nothing).
   double hinge_heading_tau_s = 0.5;
+  /// The largest turn a hinge gives its child, rad: a disturbance turns one sensor's heading against its
+  /// neighbour's by tens of degrees at most, while an axis fitted wrong could ask for any turn.
+  double max_hinge_turn_rad = degToRad(45.0);
 };
 
 struct SolverParams {
