@@ -46,6 +46,9 @@ set_tests_properties(capi_c_test PROPERTIES LABELS capi TIMEOUT 120)
 # The C++ tests of the ABI (through the shared library only, like any user).
 # NO_PCH: it sees only the C ABI (no Eigen, no fmt), so the tests' precompiled header does not fit its flags.
 imucap_add_test(capi_tests NO_PCH SOURCES tests/capi_test.cpp tests/capi_session_test.cpp DEPS imucap LABELS capi)
+if(TARGET capi_tests AND IMUCAP_SLOW_BUILD)
+  target_compile_definitions(capi_tests PRIVATE IMUCAP_SLOW_BUILD)  # the gesture calibration runs optimised only
+endif()
 if(TARGET capi_tests)
   target_compile_definitions(capi_tests PRIVATE IMUCAP_PROJECT_VERSION="${PROJECT_VERSION}")
 endif()

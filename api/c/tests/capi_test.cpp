@@ -282,6 +282,9 @@ std::string userSamples() {
 }  // namespace gesture
 
 TEST(CapiGestures, CalibrationReturnsTemplatesWithTheUsersGestures) {
+#ifdef IMUCAP_SLOW_BUILD
+  GTEST_SKIP() << "the user's calibration (a training) takes a minute or more in the -O0 sanitizer build; the optimised builds run it";
+#endif
   const std::string samples = gesture::userSamples();
   char message[IMUCAP_MESSAGE_SIZE] = "x";
   std::uint32_t length = 0;

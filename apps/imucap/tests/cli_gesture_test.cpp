@@ -60,6 +60,9 @@ class CliGesture : public CliFixture {
 };
 
 TEST_F(CliGesture, TrainAdaptTeachesTheBuiltInModelOneUsersHandFromAFewSecondsOfEachGesture) {
+#ifdef IMUCAP_SLOW_BUILD
+  GTEST_SKIP() << "the adaptation (a training) takes a minute or more in the -O0 sanitizer build; the optimised builds run it";
+#endif
   const auto shapes = {SimGesture::Open, SimGesture::Grab, SimGesture::Pinch, SimGesture::Point};
   const std::string calibration = writeUser("calibration.json", 1, 30, shapes);  // a second of each at 30 Hz
   const std::string probe = writeUser("probe.json", 500, 25, shapes);

@@ -160,6 +160,9 @@ TEST_F(CliMotion, ABadRetargetMapIsRefusedBeforeAnythingRuns) {
 }
 
 TEST_F(CliMotion, EvalSimOverAFolderPrintsATablePerClipAndGoesOnPastABrokenOne) {
+#ifdef IMUCAP_SLOW_BUILD
+  GTEST_SKIP() << "four calibration routines and solves takes a minute or more in the -O0 sanitizer build; the optimised builds run it";
+#endif
   write("clips/walk/joint_named.bvh", bvhOf(jointNamedRig()));
   write("clips/armless.bvh", bvhOf(armlessRig()));
   write("clips/notes.txt", "not a clip");

@@ -91,6 +91,9 @@ TEST(Classifier, BothMethodsOnClearPoses) {
 }
 
 TEST(Classifier, HeldOutAccuracyAtLeast97Percent) {
+#ifdef IMUCAP_SLOW_BUILD
+  GTEST_SKIP() << "a training on the simulated population takes a minute or more in the -O0 sanitizer build; the optimised builds run it";
+#endif
   const auto test = labelledFeatures(samplePopulation(heldOutPopulation()));
   const MethodReport g = evaluateClassifier(model().gaussian, test);
   const MethodReport t = evaluateClassifier(model().template_classifier, test);

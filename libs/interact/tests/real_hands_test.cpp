@@ -105,6 +105,9 @@ TEST(RealHands, DefaultModelRecognisesAtLeast97PercentOfTheRecordedPoses) {
 }
 
 TEST(RealHands, CompiledInTemplatesAreTrainedOnTheSimulatedAndRecordedHands) {
+#ifdef IMUCAP_SLOW_BUILD
+  GTEST_SKIP() << "the default training takes a minute or more in the -O0 sanitizer build; the optimised builds run it";
+#endif
   REAL_POSES_OR_SKIP(poses);
   auto fresh = trainDefaultModel(labelledFeatures(*poses));
   ASSERT_TRUE(fresh) << fresh.error().describe();
