@@ -61,7 +61,8 @@ endif()
 # GTEST_HAS_PTHREAD, FMT_SHARED; -Winvalid-pch with -Werror stops the build where one does not). The libraries and
 # the command line get none: for them loading the ~180 MB header costs what it saves. Clang (the fuzz preset)
 # builds no tests. -DCMAKE_DISABLE_PRECOMPILE_HEADERS=ON builds without it, which also shows a test file that
-# misses one of these includes.
+# misses one of these includes; the ThreadSanitizer preset does so, because it leaves out the single-threaded tests
+# and its first test would be one that links Asio, whose definitions the other tests do not share.
 set(IMUCAP_TEST_PCH OFF)
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND NOT CMAKE_DISABLE_PRECOMPILE_HEADERS)
   set(IMUCAP_TEST_PCH ON)
