@@ -36,13 +36,14 @@ void DriverFrameSource::build(std::uint64_t device_time_us, std::uint64_t presen
   for (SensorSlot& slot : backend_.sensors()) {
     const std::uint64_t bit = std::uint64_t{1} << slot.channel;
     const icm20948::Health& h = slot.driver->sample(sample_);
-    if (!(h == sensor_health_[slot.channel])) {
+    if (!(h == sensor_health_[slot.channel])) {  // read on this thread, the one that writes it
       const bool worse = h.state != icm20948::HealthState::Ok;
       if (worse) {
         log_.warn("channel {} ({}): {}", slot.channel, slot.source, icm20948::describe(h));
       } else {
         log_.info("channel {} ({}): healthy again", slot.channel, slot.source);
       }
+      const std::lock_guard<std::mutex> lock(health_mutex_);
       sensor_health_[slot.channel] = h;
       health_[slot.channel] = wireHealth(h.state);
     }

@@ -10,6 +10,7 @@
 #include "imucap/sim/frame_source.hpp"
 
 #include <array>
+#include <mutex>
 
 namespace imucap::suitd {
 
@@ -23,16 +24,26 @@ class DriverFrameSource final : public sim::FrameSource {
   void build(std::uint64_t device_time_us, std::uint64_t present_mask, double rate_hz,
              protocol::DataFrame& frame) override;
   std::uint64_t takeSaturatedMask() override;
-  protocol::NodeHealth health(std::size_t channel) const override { return health_[channel]; }
+  protocol::NodeHealth health(std::size_t channel) const override {
+    const std::lock_guard<std::mutex> lock(health_mutex_);
+    return health_[channel];
+  }
 
-  /// The driver's health of a channel's sensor (Missing for a channel without one).
-  const icm20948::Health& sensorHealth(std::size_t channel) const { return sensor_health_[channel]; }
+  /// The driver's health of a channel's sensor (Missing for a channel without one). Safe from any thread (build()
+  /// runs on the suit's).
+  icm20948::Health sensorHealth(std::size_t channel) const {
+    const std::lock_guard<std::mutex> lock(health_mutex_);
+    return sensor_health_[channel];
+  }
   std::uint64_t framesBuilt() const { return frames_; }
 
  private:
   SensorBackend& backend_;
   Logger log_;
   icm20948::Sample sample_;
+  /// Guards health_ and sensor_health_: build() changes them (only when a sensor's health changes), other threads
+  /// read them.
+  mutable std::mutex health_mutex_;
   std::array<protocol::NodeHealth, protocol::kChannelCount> health_{};
   std::array<icm20948::Health, protocol::kChannelCount> sensor_health_{};
   std::array<std::array<std::int16_t, 3>, protocol::kChannelCount> last_mag_{};
